@@ -1,8 +1,9 @@
 //! THE null-collision walk: the one loop in the crate that steps through majorant pieces.
 //!
 //! Along each [`MajorantSegment`] the walk draws tentative collisions as a Poisson process of
-//! rate `rate` (usually the piece's majorant): free paths `s = -ln(1 - u) / rate`, restarted
-//! at every piece boundary (the exponential is memoryless, so a restart changes nothing in
+//! rate `rate` (usually the piece's majorant): free paths `s = x / rate`, `x` a standard
+//! exponential drawn by the ziggurat method ([`exponential_and_uniform`]), restarted at every
+//! piece boundary (the exponential is memoryless, so a restart changes nothing in
 //! distribution). Each free path is drawn one step ahead, before the lookup it leads to is
 //! made, so that the generator, the logarithm and the lookup overlap in the processor. At each tentative collision it looks the coefficients up and hands them to
 //! a [`TrackVisitor`], which decides whether the walk goes on. Delta, ratio, residual ratio
@@ -14,7 +15,7 @@
 
 use crate::Ray;
 use crate::medium::{Coefficients, MajorantSegment, Medium};
-use crate::random::standard_exponential;
+use crate::random::exponential_and_uniform;
 use glam::Vec3;
 use rand::Rng;
 
@@ -64,6 +65,12 @@ pub struct TentativeCollision<'s> {
     pub segment: &'s MajorantSegment,
     /// The rate the collision was drawn with.
     pub rate: f32,
+    /// A uniform variate in `[0, 1)`, independent of this collision's distance and of every
+    /// earlier decision, for the visitor's own decision at it (delta tracking's acceptance):
+    /// the walk draws it with the free path, from the same generator word
+    /// ([`exponential_and_uniform`]), so a visitor that needs one number needs no call into
+    /// the generator. A visitor that needs more draws them from its `rng`.
+    pub u: f32,
 }
 
 /// How a walk ended.
@@ -134,16 +141,17 @@ where
         let inv_rate = rate.recip();
         let t_end = end.unwrap_or(segment.t_max);
         let mut t = segment.t_min;
-        let mut free_path = standard_exponential(rng);
+        let (mut free_path, mut next_u) = exponential_and_uniform(rng);
         loop {
             t += free_path * inv_rate;
             if t >= t_end {
                 break;
             }
+            let u = next_u;
             // Draw the next free path now, before the lookup: it does not depend on the
             // lookup or the visitor, and drawn here its latency overlaps theirs (one draw is
             // left unused when the visitor stops the walk).
-            free_path = standard_exponential(rng);
+            (free_path, next_u) = exponential_and_uniform(rng);
             let point = ray.at(t);
             let coefficients = medium.coefficients(point);
             crate::checks::check_majorant(coefficients.mu_t(), &segment);
@@ -153,6 +161,7 @@ where
                 coefficients,
                 segment: &segment,
                 rate,
+                u,
             };
             if visitor.collide(&collision, rng) == Step::Stop {
                 return WalkEnd::Stopped { t };

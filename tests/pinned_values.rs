@@ -77,7 +77,7 @@ fn fog_estimates_are_pinned() {
         "fog",
         pinned(&fog, &ray),
         &[
-            0x41980000, 0x41a27c0e, 0x41acf6f4, 0x41b4c103, 0x41b6cf41, 0x41b3f8f8, 0x402e834d,
+            0x41600000, 0x41b8fab6, 0x41acb4c2, 0x41ad3da6, 0x41b6cf41, 0x41b3f8f8, 0x4111f0a2,
         ],
     );
 }
@@ -90,7 +90,7 @@ fn grid_estimates_are_pinned() {
         "smooth cloud 32^3",
         pinned(&cloud, &ray),
         &[
-            0x41600000, 0x4149b097, 0x416e5968, 0x416a4b0e, 0x416d0748, 0x4169613c, 0x4202163d,
+            0x41a00000, 0x416da417, 0x4160c1d5, 0x416750eb, 0x416d0748, 0x4169613c, 0x421054bc,
         ],
     );
 }

@@ -194,9 +194,8 @@ impl TrackVisitor for Decomposition {
     }
 
     #[inline]
-    fn collide<R: Rng + ?Sized>(&mut self, c: &TentativeCollision<'_>, rng: &mut R) -> Step {
-        self.residual
-            .decide(c.coefficients.mu_t() - self.mu_c, c, rng)
+    fn collide<R: Rng + ?Sized>(&mut self, c: &TentativeCollision<'_>, _: &mut R) -> Step {
+        self.residual.decide(c.coefficients.mu_t() - self.mu_c, c)
     }
 }
 

@@ -2,7 +2,6 @@ use super::event_probabilities::{Event, EventProbabilities};
 use super::{DistanceSampler, FreeFlight};
 use crate::Ray;
 use crate::medium::{Coefficients, Medium};
-use crate::random::uniform;
 use crate::track::{Step, TentativeCollision, TrackVisitor, WalkEnd, walk};
 use glam::Vec3;
 use rand::Rng;
@@ -134,13 +133,8 @@ impl WeightedWalk {
 
     /// Decide the tentative collision `c`, whose real coefficient is `mu`.
     #[inline]
-    pub(crate) fn decide<R: Rng + ?Sized>(
-        &mut self,
-        mu: f32,
-        c: &TentativeCollision<'_>,
-        rng: &mut R,
-    ) -> Step {
-        match self.probabilities.choose(mu, c.rate, uniform(rng)) {
+    pub(crate) fn decide(&mut self, mu: f32, c: &TentativeCollision<'_>) -> Step {
+        match self.probabilities.choose(mu, c.rate, c.u) {
             Event::Real(factor) => {
                 self.weight *= factor;
                 self.hit = Some((c.point, c.coefficients));
@@ -178,8 +172,8 @@ impl WeightedWalk {
 
 impl TrackVisitor for WeightedWalk {
     #[inline]
-    fn collide<R: Rng + ?Sized>(&mut self, c: &TentativeCollision<'_>, rng: &mut R) -> Step {
-        self.decide(c.coefficients.mu_t(), c, rng)
+    fn collide<R: Rng + ?Sized>(&mut self, c: &TentativeCollision<'_>, _: &mut R) -> Step {
+        self.decide(c.coefficients.mu_t(), c)
     }
 }
 

@@ -1,7 +1,6 @@
 use super::TransmittanceEstimator;
 use crate::Ray;
 use crate::medium::{Coefficients, Medium};
-use crate::random::uniform;
 use crate::track::{Step, TentativeCollision, TrackVisitor, WalkEnd, walk};
 use glam::Vec3;
 use rand::Rng;
@@ -37,8 +36,8 @@ pub(crate) struct RealCollision {
 
 impl TrackVisitor for RealCollision {
     #[inline]
-    fn collide<R: Rng + ?Sized>(&mut self, c: &TentativeCollision<'_>, rng: &mut R) -> Step {
-        if uniform(rng) * c.rate < c.coefficients.mu_t() {
+    fn collide<R: Rng + ?Sized>(&mut self, c: &TentativeCollision<'_>, _: &mut R) -> Step {
+        if c.u * c.rate < c.coefficients.mu_t() {
             self.hit = Some((c.point, c.coefficients));
             Step::Stop
         } else {

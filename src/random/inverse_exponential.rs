@@ -1,17 +1,7 @@
-//! The few random variates the estimators draw, straight from the generator's bits.
-//!
-//! Drawing them here (and not through `rand`'s distributions or the platform's `libm`) pins
-//! the exact mapping from bits to numbers, so a fixed seed gives the same estimate on every
-//! machine and version: both variates below are pure IEEE-754 arithmetic on the bits.
+//! The standard exponential by inversion, `-ln(1 - u)`, correctly rounded (Tang 1990's table
+//! method, own coefficients).
 
 use rand::Rng;
-
-/// A uniform variate in `[0, 1)`, from the top 24 bits of one `u32` (every value is exactly
-/// representable in `f32`).
-#[inline]
-pub fn uniform<R: Rng + ?Sized>(rng: &mut R) -> f32 {
-    (rng.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
-}
 
 /// A standard exponential variate `-ln(1 - u)`, `u` uniform in `[0, 1)` (the [`uniform`] of
 /// the same `u32`): finite and `>= 0`, and correctly rounded to f32 for every one of the

@@ -1,0 +1,21 @@
+//! The few random variates the estimators draw, straight from the generator's bits.
+//!
+//! Drawing them here (and not through `rand`'s distributions or the platform's `libm`) pins
+//! the exact mapping from bits to numbers, so a fixed seed gives the same estimate on every
+//! machine and version: every variate here is pure IEEE-754 arithmetic on the bits.
+
+use rand::Rng;
+
+/// A uniform variate in `[0, 1)`, from the top 24 bits of one `u32` (every value is exactly
+/// representable in `f32`).
+#[inline]
+pub fn uniform<R: Rng + ?Sized>(rng: &mut R) -> f32 {
+    (rng.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+}
+
+mod inverse_exponential;
+mod ziggurat;
+
+pub use inverse_exponential::standard_exponential;
+
+pub use ziggurat::{exponential_and_uniform, exponential_ziggurat};

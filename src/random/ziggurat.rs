@@ -1,0 +1,251 @@
+//! The standard exponential by the ziggurat method (Marsaglia and Tsang 2000), with a second,
+//! independent uniform variate from the same 64 generator bits.
+//!
+//! The density `f(x) = exp(-x)`, `x >= 0`, is covered by `N = 256` horizontal layers of equal
+//! area `v`: rectangles `R_i = [0, x_i] x [f(x_i), f(x_{i+1})]` for `i = 1 .. N - 1`, with
+//! `x_1 = r`, `x_N = 0`, and the base layer `R_0`: the strip `[0, r] x [0, f(r)]` plus the
+//! tail `x > r` (area `r f(r) + f(r) = v`), drawn as a rectangle of width `x_0 = v / f(r)`.
+//! A draw picks a layer `i` uniformly and `x = u x_i`, `u` uniform in `[0, 1)`:
+//!
+//! - `x < x_{i+1}` (97.8% of draws): the point lies under the curve whatever its
+//!   height: return `x`. This costs one table read, one integer compare and one multiply.
+//! - base layer, `x >= r`: the tail. The exponential is memoryless, so the tail beyond `r` is
+//!   `r + Exp(1)`: add `r` and draw again.
+//! - otherwise, the wedge: draw a height `y` uniform in `[f(x_i), f(x_{i+1})]` and return `x`
+//!   if `y < f(x)`, else draw again from the start.
+//!
+//! Compared with the inversion `-ln(1 - u)` ([`standard_exponential`](super::standard_exponential))
+//! this takes about a quarter of the instructions and a much shorter dependency chain, which
+//! is why the null-collision walk draws its free paths here. The mapping from bits to variates
+//! is not monotone (no stratification), and a draw uses one generator output in the common
+//! case and a few more otherwise.
+//!
+//! The tables are computed at compile time in f64 from `r` alone (`v = f(r) (r + 1)`,
+//! `x_{i+1} = -ln(f(x_i) + v / x_i)`); `r` is the constant of Marsaglia and Tsang for 256
+//! layers, for which the top layer closes at `x_N = 0` (a unit test checks every layer's area).
+//! Every operation, the wedge's `exp` included, is own IEEE arithmetic: no call into `libm`.
+
+use rand::Rng;
+
+/// Number of layers.
+const LAYERS: usize = 256;
+/// The right edge `r = x_1` of the widest rectangle for 256 layers (Marsaglia and Tsang 2000).
+pub(super) const R: f64 = 7.697_117_470_131_05;
+/// `2^24`: the magnitude `j` is a 24-bit integer, `u = j 2^-24`.
+const SCALE: f64 = 16_777_216.0;
+
+/// The tables of one ziggurat: per layer `i`, the fast-accept threshold on `j`, the width
+/// `x_i 2^-24` (f32 for the fast path, f64 for the wedge), and `f(x_i)` for `i = 0 ..= N`.
+struct Tables {
+    /// `ceil(2^24 x_{i+1} / x_i)`: `j < accept[i]` iff `j 2^-24 x_i < x_{i+1}`.
+    accept: [u32; LAYERS],
+    width_f32: [f32; LAYERS],
+    width: [f64; LAYERS],
+    /// `f(x_i)`, with `f(x_N) = 1`.
+    density: [f64; LAYERS + 1],
+}
+
+static TABLES: Tables = tables();
+
+/// `exp(-x)` for `0 <= x <= 700`, in f64 to a few ulp: `x = k ln 2 + s` with `|s| <= ln 2 / 2`
+/// (`ln 2` split in two parts so that `s` is exact), `exp(-s)` by its Taylor series summed
+/// until the terms no longer change the sum, and `2^-k` from the exponent bits.
+pub(super) const fn exp_neg(x: f64) -> f64 {
+    const LN_2_HI: f64 = 0.693_147_180_369_123_8; // 32 significant bits: k LN_2_HI is exact
+    const LN_2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    let k = (x * std::f64::consts::LOG2_E + 0.5) as i64; // x >= 0: truncation is floor
+    let s = (x - k as f64 * LN_2_HI) - k as f64 * LN_2_LO;
+    let mut term = 1.0;
+    let mut sum = 1.0;
+    let mut n = 1.0;
+    while n < 40.0 {
+        term *= -s / n;
+        let next = sum + term;
+        if next == sum {
+            break;
+        }
+        sum = next;
+        n += 1.0;
+    }
+    sum * f64::from_bits(((1023 - k) as u64) << 52)
+}
+
+/// `ln(y)` for `0 < y <= 1` at compile time: `y = 2^-e m`, `m` in `[0.75, 1.5)`, and
+/// `ln m = 2 atanh(s)`, `s = (m - 1) / (m + 1)`, summed until the terms no longer change it.
+const fn ln(y: f64) -> f64 {
+    let mut m = y;
+    let mut e = 0.0;
+    while m < 0.75 {
+        m *= 2.0;
+        e += 1.0;
+    }
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let mut power = s;
+    let mut sum = 0.0;
+    let mut n = 1.0;
+    while n < 200.0 {
+        let next = sum + power / n;
+        if next == sum {
+            break;
+        }
+        sum = next;
+        power *= s2;
+        n += 2.0;
+    }
+    2.0 * sum - e * std::f64::consts::LN_2
+}
+
+/// The edges `x_0 ..= x_N` of the layers.
+const fn edges() -> [f64; LAYERS + 1] {
+    let v = exp_neg(R) * (R + 1.0);
+    let mut x = [0.0; LAYERS + 1];
+    x[0] = v / exp_neg(R);
+    x[1] = R;
+    let mut i = 1;
+    while i < LAYERS - 1 {
+        x[i + 1] = -ln(exp_neg(x[i]) + v / x[i]);
+        i += 1;
+    }
+    x[LAYERS] = 0.0;
+    x
+}
+
+const fn tables() -> Tables {
+    let x = edges();
+    let mut t = Tables {
+        accept: [0; LAYERS],
+        width_f32: [0.0; LAYERS],
+        width: [0.0; LAYERS],
+        density: [0.0; LAYERS + 1],
+    };
+    let mut i = 0;
+    while i < LAYERS {
+        let ratio = SCALE * (x[i + 1] / x[i]);
+        let floor = ratio as u32;
+        t.accept[i] = if (floor as f64) < ratio {
+            floor + 1
+        } else {
+            floor
+        };
+        t.width[i] = x[i] / SCALE;
+        t.width_f32[i] = t.width[i] as f32;
+        t.density[i] = exp_neg(x[i]);
+        i += 1;
+    }
+    t.density[0] = 0.0; // the base layer has no wedge; f(x_0) is never read
+    t.density[LAYERS] = 1.0;
+    t
+}
+
+/// A standard exponential variate (pdf `exp(-x)`, `x >= 0`) by the ziggurat method, and a
+/// uniform variate in `[0, 1)` independent of it: `(x, u)`.
+///
+/// One 64-bit generator output gives both in 97.8% of calls: its low 8 bits pick the
+/// layer, its top 24 bits the magnitude, and bits 8 to 31 the uniform (bits the acceptance
+/// never looks at, so `u` stays uniform and independent of `x` whatever was rejected). The
+/// other calls draw a few more outputs (see the [module](self) documentation).
+///
+/// ```
+/// use volumetrics::random::exponential_and_uniform;
+///
+/// let mut rng = rand_pcg::Pcg64Mcg::new(5);
+/// let n = 100_000;
+/// let mean: f64 = (0..n).map(|_| exponential_and_uniform(&mut rng).0 as f64).sum::<f64>() / n as f64;
+/// assert!((mean - 1.0).abs() < 4.0 / (n as f64).sqrt()); // the mean of Exp(1) is 1, sd 1
+/// ```
+#[inline]
+pub fn exponential_and_uniform<R: Rng + ?Sized>(rng: &mut R) -> (f32, f32) {
+    let bits = rng.next_u64();
+    let (i, j, u) = split(bits);
+    if j < TABLES.accept[i] {
+        return (j as f32 * TABLES.width_f32[i], u);
+    }
+    slow_path(rng, bits)
+}
+
+/// A standard exponential variate by the ziggurat method: the first half of
+/// [`exponential_and_uniform`].
+#[inline]
+pub fn exponential_ziggurat<R: Rng + ?Sized>(rng: &mut R) -> f32 {
+    exponential_and_uniform(rng).0
+}
+
+/// One generator word as (layer `i`, magnitude `j`, uniform `u`): bits 0 to 7, 40 to 63, and
+/// 8 to 31 as `u = bits 2^-24`.
+#[inline(always)]
+fn split(bits: u64) -> (usize, u32, f32) {
+    let i = (bits & 0xff) as usize;
+    let j = (bits >> 40) as u32;
+    let u = ((bits >> 8) as u32 & 0x00ff_ffff) as f32 * (1.0 / 16_777_216.0);
+    (i, j, u)
+}
+
+/// The draws that miss the fast path, starting from the word `bits` that missed it: the tail
+/// (base layer) and the wedges.
+#[cold]
+#[inline(never)]
+fn slow_path<R: Rng + ?Sized>(rng: &mut R, mut bits: u64) -> (f32, f32) {
+    // The sum of the tail edges r passed so far.
+    let mut offset = 0.0;
+    loop {
+        let (i, j, u) = split(bits);
+        if j < TABLES.accept[i] {
+            return (
+                (offset + f64::from(j as f32 * TABLES.width_f32[i])) as f32,
+                u,
+            );
+        }
+        if i == 0 {
+            // The tail beyond r: r + Exp(1), the exponential being memoryless.
+            offset += R;
+        } else {
+            // The wedge: accept x if a height uniform in [f(x_i), f(x_{i+1})] lies below f(x).
+            let x = f64::from(j) * TABLES.width[i];
+            let (lo, hi) = (TABLES.density[i], TABLES.density[i + 1]);
+            let height = (rng.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0);
+            if lo + height * (hi - lo) < exp_neg(x) {
+                return ((offset + x) as f32, u);
+            }
+        }
+        bits = rng.next_u64();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every layer has area `v`, the top one included: the constant `r` closes the ziggurat.
+    #[test]
+    fn every_layer_has_the_same_area() {
+        let x = edges();
+        let v = exp_neg(R) * (R + 1.0);
+        // Base layer: strip plus tail, drawn as a rectangle of width x_0 and height f(r).
+        assert!((x[0] * exp_neg(R) - v).abs() < 1e-15 * v);
+        for i in 1..LAYERS {
+            let area = x[i] * (exp_neg(x[i + 1]) - exp_neg(x[i]));
+            assert!((area - v).abs() < 1e-9 * v, "layer {i}: area {area}, v {v}");
+        }
+        assert!(x.windows(2).all(|w| w[1] < w[0]), "edges decrease");
+    }
+
+    #[test]
+    fn exp_and_ln_match_std_to_a_few_ulp() {
+        for k in 0..=2000 {
+            let x = k as f64 * 0.01;
+            let (ours, std) = (exp_neg(x), (-x).exp());
+            assert!((ours - std).abs() <= 4.0 * f64::EPSILON * std, "exp(-{x})");
+            let y = 1e-6 + k as f64 * (1.0 - 1e-6) / 2000.0;
+            assert!((ln(y) - y.ln()).abs() <= 8.0 * f64::EPSILON * y.ln().abs().max(1.0));
+        }
+    }
+
+    /// The fast path's share of draws: `sum_i x_{i+1} / x_i / N`.
+    #[test]
+    fn fast_path_takes_97_8_percent_of_draws() {
+        let share: f64 =
+            TABLES.accept.iter().map(|&a| a as f64 / SCALE).sum::<f64>() / LAYERS as f64;
+        assert!((share - 0.9778).abs() < 1e-4, "fast share {share}");
+    }
+}
