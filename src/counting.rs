@@ -7,7 +7,7 @@
 //! estimators exactly where nanoseconds only compare them roughly.
 
 use crate::Ray;
-use crate::medium::{Coefficients, MajorantSegment, Medium, OpticalDepth};
+use crate::medium::{Coefficients, Coefficients4, MajorantSegment, Medium, OpticalDepth, Points4};
 use glam::Vec3;
 use std::fmt;
 use std::ops::{Add, Sub};
@@ -233,6 +233,15 @@ impl<M: Medium> Medium for Counting<M> {
     fn coefficients(&self, p: Vec3) -> Coefficients {
         self.lookups.fetch_add(1, Ordering::Relaxed);
         self.inner.coefficients(p)
+    }
+
+    /// `lanes` lookups: counted, then forwarded. (The walk does not batch on a `Counting`
+    /// medium, whose `VECTORISED_LOOKUP` is `false`: its counts are the lookups an
+    /// estimator uses.)
+    #[inline]
+    fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
+        self.lookups.fetch_add(lanes as u64, Ordering::Relaxed);
+        self.inner.coefficients_x4(points, lanes)
     }
 
     /// Forwarded, not counted (emission is not an extinction lookup).

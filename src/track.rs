@@ -4,19 +4,26 @@
 //! rate `rate` (usually the piece's majorant): free paths `s = x / rate`, `x` a standard
 //! exponential drawn by the ziggurat method ([`exponential_and_uniform`]), restarted at every
 //! piece boundary (the exponential is memoryless, so a restart changes nothing in
-//! distribution). Each free path is drawn one step ahead, before the lookup it leads to is
-//! made, so that the generator, the logarithm and the lookup overlap in the processor. At each tentative collision it looks the coefficients up and hands them to
-//! a [`TrackVisitor`], which decides whether the walk goes on. Delta, ratio, residual ratio
+//! distribution). Each tentative collision is looked up and handed, in order, to a
+//! [`TrackVisitor`], which decides whether the walk goes on. Delta, ratio, residual ratio
 //! and the other trackers are small visitors; none re-implements the stepping.
+//!
+//! Two strategies per piece, same law: one collision at a time (each free path drawn one
+//! step ahead of the lookup it leads to, so the generator and the lookup overlap in the
+//! processor), or, for media with [`Medium::VECTORISED_LOOKUP`] (the trilinear grid), in
+//! batches of four ([`LANES`]) looked up together on SIMD lanes
+//! ([`Medium::coefficients_x4`]): a batch is drawn after its first collision falls inside
+//! the piece, so sparse pieces cost one draw as before; lanes past the piece's end or past a
+//! stopping collision are computed and discarded (the exponential is memoryless).
 //!
 //! Termination: a piece with rate `0` is skipped without drawing anything; on an infinite
 //! piece (allowed only where `mu_t` is constant) the visitor must be able to stop, which the
 //! crate's visitors do (a ratio factor `1 - mu_t / rate` of `0`, or a real collision).
 
 use crate::Ray;
-use crate::medium::{Coefficients, MajorantSegment, Medium};
+use crate::medium::{Coefficients, Coefficients4, LANES, MajorantSegment, Medium, Points4};
 use crate::random::exponential_and_uniform;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rand::Rng;
 
 /// What a visitor makes of a piece before the walk enters it.
@@ -140,36 +147,157 @@ where
         };
         let inv_rate = rate.recip();
         let t_end = end.unwrap_or(segment.t_max);
-        let mut t = segment.t_min;
-        let (mut free_path, mut next_u) = exponential_and_uniform(rng);
-        loop {
-            t += free_path * inv_rate;
-            if t >= t_end {
-                break;
-            }
-            let u = next_u;
-            // Draw the next free path now, before the lookup: it does not depend on the
-            // lookup or the visitor, and drawn here its latency overlaps theirs (one draw is
-            // left unused when the visitor stops the walk).
-            (free_path, next_u) = exponential_and_uniform(rng);
-            let point = ray.at(t);
-            let coefficients = medium.coefficients(point);
-            crate::checks::check_majorant(coefficients.mu_t(), &segment);
-            let collision = TentativeCollision {
-                t,
-                point,
-                coefficients,
-                segment: &segment,
-                rate,
-                u,
-            };
-            if visitor.collide(&collision, rng) == Step::Stop {
-                return WalkEnd::Stopped { t };
-            }
+        let piece = Piece {
+            segment: &segment,
+            rate,
+            inv_rate,
+            t_end,
+        };
+        let stopped = if M::VECTORISED_LOOKUP {
+            walk_piece_in_batches(medium, ray, piece, rng, visitor)
+        } else {
+            walk_piece(medium, ray, piece, rng, visitor)
+        };
+        if let Some(t) = stopped {
+            return WalkEnd::Stopped { t };
         }
         if let Some(t) = end {
             return WalkEnd::Stopped { t };
         }
     }
     WalkEnd::Escaped
+}
+
+/// The piece being walked: tentative collisions of rate `rate` (`inv_rate = 1 / rate`) from
+/// `segment.t_min` to `t_end`.
+#[derive(Clone, Copy)]
+struct Piece<'s> {
+    segment: &'s MajorantSegment,
+    rate: f32,
+    inv_rate: f32,
+    t_end: f32,
+}
+
+/// One piece, one tentative collision at a time: each free path is drawn one step ahead,
+/// before the lookup it leads to, so that the generator and the lookup overlap in the
+/// processor (one draw is left unused when the visitor stops). `Some(t)` if the visitor
+/// stopped the walk at `t`.
+#[inline(always)]
+fn walk_piece<M, R, V>(
+    medium: &M,
+    ray: &Ray,
+    piece: Piece<'_>,
+    rng: &mut R,
+    visitor: &mut V,
+) -> Option<f32>
+where
+    M: Medium + ?Sized,
+    R: Rng + ?Sized,
+    V: TrackVisitor,
+{
+    let Piece {
+        segment,
+        rate,
+        inv_rate,
+        t_end,
+    } = piece;
+    let mut t = segment.t_min;
+    let (mut free_path, mut next_u) = exponential_and_uniform(rng);
+    loop {
+        t += free_path * inv_rate;
+        if t >= t_end {
+            return None;
+        }
+        let u = next_u;
+        (free_path, next_u) = exponential_and_uniform(rng);
+        let point = ray.at(t);
+        let coefficients = medium.coefficients(point);
+        crate::checks::check_majorant(coefficients.mu_t(), segment);
+        let collision = TentativeCollision {
+            t,
+            point,
+            coefficients,
+            segment,
+            rate,
+            u,
+        };
+        if visitor.collide(&collision, rng) == Step::Stop {
+            return Some(t);
+        }
+    }
+}
+
+/// One piece in batches of four tentative collisions, looked up together on SIMD lanes
+/// ([`Medium::coefficients_x4`]) and handed to the visitor one by one, in order; for media
+/// with [`Medium::VECTORISED_LOOKUP`]. `Some(t)` if the visitor stopped the walk at `t`.
+#[inline(always)]
+fn walk_piece_in_batches<M, R, V>(
+    medium: &M,
+    ray: &Ray,
+    piece: Piece<'_>,
+    rng: &mut R,
+    visitor: &mut V,
+) -> Option<f32>
+where
+    M: Medium + ?Sized,
+    R: Rng + ?Sized,
+    V: TrackVisitor,
+{
+    let Piece {
+        segment,
+        rate,
+        inv_rate,
+        t_end,
+    } = piece;
+    let mut t = segment.t_min;
+    loop {
+        // The next tentative collision; a piece it passes the end of is done (one draw,
+        // as a walk of single collisions would make: sparse pieces cost no more).
+        let (free_path, u0) = exponential_and_uniform(rng);
+        let t0 = t + free_path * inv_rate;
+        if t0 >= t_end {
+            return None;
+        }
+        // Three more, drawn whether or not they fall in the piece (the unused ones are
+        // discarded, as the exponential is memoryless), so that the four distances stay
+        // in registers: t_k = t_{k-1} + x_k / rate.
+        let (x1, u1) = exponential_and_uniform(rng);
+        let (x2, u2) = exponential_and_uniform(rng);
+        let (x3, u3) = exponential_and_uniform(rng);
+        let t1 = t0 + x1 * inv_rate;
+        let t2 = t1 + x2 * inv_rate;
+        let t3 = t2 + x3 * inv_rate;
+        t = t3;
+        let ts = [t0, t1, t2, t3];
+        let us = [u0, u1, u2, u3];
+        let lanes = 1 + (t1 < t_end) as usize + (t2 < t_end) as usize + (t3 < t_end) as usize;
+        let points = Points4::along(ray.origin(), ray.direction(), Vec4::new(t0, t1, t2, t3));
+        // One lane alone (sparse pieces) is looked up by the scalar lookup; several by
+        // the medium's four-lane lookup, whose lanes are independent and overlap.
+        let looked_up = if lanes == 1 {
+            let mut one = Coefficients4::default();
+            one.set_lane(0, medium.coefficients(points.point(0)));
+            one
+        } else {
+            medium.coefficients_x4(&points, lanes)
+        };
+        for k in 0..lanes {
+            let coefficients = looked_up.lane(k);
+            crate::checks::check_majorant(coefficients.mu_t(), segment);
+            let collision = TentativeCollision {
+                t: ts[k],
+                point: points.point(k),
+                coefficients,
+                segment,
+                rate,
+                u: us[k],
+            };
+            if visitor.collide(&collision, rng) == Step::Stop {
+                return Some(ts[k]);
+            }
+        }
+        if lanes < LANES {
+            return None;
+        }
+    }
 }

@@ -89,3 +89,61 @@ fn fast_trilinear_lookup_equals_the_scalar_reference_bit_for_bit() {
         }
     }
 }
+
+/// The four-lane lookup (`Medium::coefficients_x4`, which the walk calls) gives, lane by lane,
+/// the scalar lookup's coefficients bit for bit: points inside and outside the box, on faces
+/// and voxel centres, and non-finite points (which must come out `0` without a panic), on
+/// grids that take the lane path and grids that fall back to scalar lookups.
+#[test]
+fn four_lane_lookup_equals_the_scalar_lookup_bit_for_bit() {
+    use glam::Vec4;
+    use volumetrics::medium::{Interpolation, Points4};
+    let mut rng = Pcg64Mcg::new(79);
+    let bounds = Aabb::new(Vec3::new(-1.0, 0.5, 2.0), Vec3::new(2.0, 1.5, 2.5)).unwrap();
+    let scale = DensityScale::new(0.3, 1.7).unwrap();
+    for (n, interpolation) in [
+        ([2, 2, 2], Interpolation::Trilinear),
+        ([5, 3, 7], Interpolation::Trilinear),
+        ([8, 1, 4], Interpolation::Trilinear),
+        ([1, 4, 4], Interpolation::Trilinear),
+        ([3, 3, 1], Interpolation::Trilinear),
+        ([16, 16, 16], Interpolation::Trilinear),
+        ([5, 3, 7], Interpolation::Nearest),
+    ] {
+        let count = n[0] * n[1] * n[2];
+        let voxels: Vec<f32> = (0..count).map(|_| 3.0 * uniform(&mut rng)).collect();
+        let grid = Grid::new(n, voxels, bounds, scale)
+            .unwrap()
+            .with_interpolation(interpolation);
+        let point = |r: &mut Pcg64Mcg, i: usize| -> Vec3 {
+            match i % 7 {
+                0 => Vec3::new(f32::NAN, 1.0, 2.2),
+                1 => Vec3::new(0.5, f32::INFINITY, 2.2),
+                2 => Vec3::new(f32::NEG_INFINITY, 1.0, 1e30),
+                _ => {
+                    let u = Vec3::new(uniform(r), uniform(r), uniform(r));
+                    bounds.min() + (u * 1.2 - Vec3::splat(0.1)) * bounds.extent()
+                }
+            }
+        };
+        for i in 0..20_000 {
+            let p: [Vec3; 4] = std::array::from_fn(|k| point(&mut rng, i * 4 + k));
+            let points = Points4 {
+                x: Vec4::from_array(p.map(|q| q.x)),
+                y: Vec4::from_array(p.map(|q| q.y)),
+                z: Vec4::from_array(p.map(|q| q.z)),
+            };
+            let lanes = 1 + i % 4;
+            let four = grid.coefficients_x4(&points, lanes);
+            for (k, &q) in p.iter().enumerate().take(lanes) {
+                let one = grid.coefficients(q);
+                let got = four.lane(k);
+                assert_eq!(
+                    (got.mu_a.to_bits(), got.mu_s.to_bits()),
+                    (one.mu_a.to_bits(), one.mu_s.to_bits()),
+                    "n = {n:?}, {interpolation:?}, lane {k} of {lanes}, p = {q}"
+                );
+            }
+        }
+    }
+}

@@ -1,5 +1,5 @@
 use crate::Ray;
-use crate::medium::{Coefficients, MajorantSegment, Medium, OpticalDepth};
+use crate::medium::{Coefficients, Coefficients4, MajorantSegment, Medium, OpticalDepth, Points4};
 use glam::Vec3;
 use std::fmt;
 
@@ -105,9 +105,16 @@ impl<M: Medium> Medium for ScaledMajorant<M> {
     where
         M: 'a;
 
+    const VECTORISED_LOOKUP: bool = M::VECTORISED_LOOKUP;
+
     #[inline]
     fn coefficients(&self, p: Vec3) -> Coefficients {
         self.inner.coefficients(p)
+    }
+
+    #[inline]
+    fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
+        self.inner.coefficients_x4(points, lanes)
     }
 
     #[inline]

@@ -1,6 +1,6 @@
 //! The object-safe face of [`Medium`], for scenes that mix medium types.
 
-use super::{Coefficients, MajorantSegment, Medium};
+use super::{Coefficients, Coefficients4, MajorantSegment, Medium, Points4};
 use crate::Ray;
 use glam::Vec3;
 
@@ -25,6 +25,8 @@ use glam::Vec3;
 pub trait DynMedium {
     /// [`Medium::coefficients`].
     fn dyn_coefficients(&self, p: Vec3) -> Coefficients;
+    /// [`Medium::coefficients_x4`].
+    fn dyn_coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4;
     /// [`Medium::emission`].
     fn dyn_emission(&self, p: Vec3) -> f32;
     /// [`Medium::majorants`], boxed.
@@ -39,6 +41,10 @@ pub trait DynMedium {
 impl<M: Medium> DynMedium for M {
     fn dyn_coefficients(&self, p: Vec3) -> Coefficients {
         self.coefficients(p)
+    }
+
+    fn dyn_coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
+        self.coefficients_x4(points, lanes)
     }
 
     fn dyn_emission(&self, p: Vec3) -> f32 {
@@ -63,6 +69,10 @@ impl Medium for dyn DynMedium + '_ {
 
     fn coefficients(&self, p: Vec3) -> Coefficients {
         self.dyn_coefficients(p)
+    }
+
+    fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
+        self.dyn_coefficients_x4(points, lanes)
     }
 
     fn emission(&self, p: Vec3) -> f32 {

@@ -1,7 +1,10 @@
 //! Dense voxel grids of density in a world-space box.
 
 use super::majorant_grid::{GridMajorants, MajorantGrid, MajorantGridError};
-use super::{Coefficients, DensityScale, Medium};
+mod lanes;
+
+use super::lanes::scalar_x4;
+use super::{Coefficients, Coefficients4, DensityScale, Medium, Points4};
 use crate::{Aabb, Ray};
 use glam::{UVec3, Vec3, Vec3A};
 use std::fmt;
@@ -75,6 +78,13 @@ pub struct Grid {
     stride: [usize; 2],
     /// Linear-index offsets to the upper neighbour on each axis (`0` on a one-voxel axis).
     step: [usize; 3],
+    /// `dz + dy + 2`: the length of the run of voxels a trilinear cell reads from.
+    cell_span: usize,
+    /// Whether the four-lane lookup applies: trilinear, `fast`, and `nx * ny <= 2^22` (the
+    /// xy part of a linear index is then an exact float).
+    lanes_fast: bool,
+    /// The constants of the four-lane lookup, splatted.
+    lane_constants: lanes::LaneConstants,
     majorants: MajorantGrid,
 }
 
@@ -198,6 +208,9 @@ impl Grid {
             fast: nx >= 2 && resolution.iter().all(|&n| n <= FAST_AXIS_LIMIT),
             stride: [nx, nx * ny],
             step: [neighbour(nx, 1), neighbour(ny, nx), neighbour(nz, nx * ny)],
+            cell_span: neighbour(nz, nx * ny) + neighbour(ny, nx) + 2,
+            lanes_fast: false,
+            lane_constants: lanes::LaneConstants::default(),
             majorants: MajorantGrid::empty(),
         };
         grid.set_interpolation(Interpolation::Trilinear);
@@ -231,7 +244,11 @@ impl Grid {
             Interpolation::Nearest => 0.0,
         };
         self.interpolation = interpolation;
+        let [nx, ny, _] = self.resolution;
+        self.lanes_fast =
+            interpolation == Interpolation::Trilinear && self.fast && nx * ny <= FAST_AXIS_LIMIT;
         self.to_index_offset = -self.bounds.min() * self.to_index_scale - Vec3::splat(half);
+        self.lane_constants = lanes::LaneConstants::new(self);
     }
 
     /// The resolution `[nx, ny, nz]`.
@@ -306,8 +323,11 @@ impl Grid {
     }
 
     /// Trilinear interpolation at the continuous index `x >= 0`: the border clamp beyond
-    /// `n - 1` comes from the clamped lower corner and weight.
-    #[inline(always)]
+    /// `n - 1` comes from the clamped lower corner and weight. Out of line: it serves only
+    /// grids the fast lookup does not (`nx = 1`, or an axis above `2^22` voxels), and inlined
+    /// into the walk its registers would crowd the fast path's.
+    #[inline(never)]
+    #[cold]
     fn trilinear(&self, x: Vec3) -> f32 {
         let i = x.as_uvec3().min(self.max_base);
         let f = (x - i.as_vec3()).min(Vec3::ONE);
@@ -337,16 +357,37 @@ impl Grid {
         let f = (x - i).min(Vec3A::ONE);
         let [ix, iy, iz] = float_int(i);
         let base = ix + iy * self.stride[0] + iz * self.stride[1];
-        let [_, dy, dz] = self.step;
-        let v = &self.voxels[base..];
-        let pair = |k: usize| -> [f32; 2] { [v[k], v[k + 1]] };
-        blend([pair(0), pair(dy), pair(dz), pair(dz + dy)], f.into())
+        // The cell's eight voxels lie in `voxels[base .. base + dz + dy + 2]` as four x-pairs
+        // at offsets 0, dy, dz and dz + dy. Each pair is read at the start or at the end of a
+        // sub-slice whose length the compiler knows, so the four reads cost two bounds checks
+        // (the cell slice and `upper`) instead of eight.
+        blend(self.cell_pairs(base), f.into())
+    }
+}
+
+impl Grid {
+    /// The x-pairs `[v(x0), v(x1)]` of the trilinear cell whose lower corner has linear index
+    /// `base`, at rows `(y0, z0)`, `(y1, z0)`, `(y0, z1)`, `(y1, z1)` (fast-lookup grids).
+    ///
+    /// The eight voxels lie in `voxels[base .. base + dz + dy + 2]` as four x-pairs at offsets
+    /// 0, dy, dz and dz + dy. Each pair is read at the start or at the end of a sub-slice
+    /// whose length the compiler knows, so the four reads cost two bounds checks (the cell
+    /// slice and `upper`) instead of eight.
+    #[inline(always)]
+    pub(super) fn cell_pairs(&self, base: usize) -> [[f32; 2]; 4] {
+        let [_, _, dz] = self.step;
+        let cell = &self.voxels[base..base + self.cell_span];
+        let upper = &cell[dz..]; // length dy + 2: pairs at 0 (offset dz) and at its end
+        let lower = &cell[..upper.len()]; // length dy + 2: pairs at 0 and dy
+        let first = |s: &[f32]| -> [f32; 2] { [s[0], s[1]] };
+        let last = |s: &[f32]| -> [f32; 2] { [s[s.len() - 2], s[s.len() - 1]] };
+        [first(lower), last(lower), first(upper), last(upper)]
     }
 }
 
 /// `2^23`: adding it to a float in `[0, 2^22]` rounds it to an integer stored in the low
 /// mantissa bits.
-const FLOAT_INT_SHIFT: f32 = 8_388_608.0;
+pub(super) const FLOAT_INT_SHIFT: f32 = 8_388_608.0;
 /// The largest axis resolution the fast lookup handles (`x <= n - 0.5 < 2^22`).
 pub(super) const FAST_AXIS_LIMIT: usize = 1 << 22;
 
@@ -389,13 +430,31 @@ fn blend(c: [[f32; 2]; 4], f: Vec3) -> f32 {
 impl Medium for Grid {
     type Majorants<'a> = GridMajorants<'a>;
 
+    /// Trilinear lookups run on four SIMD lanes ([`Grid::coefficients_x4`](Medium::coefficients_x4)).
+    const VECTORISED_LOOKUP: bool = true;
+
     /// One lookup; always inlined: the walk calls it once per tentative collision.
     #[inline(always)]
     fn coefficients(&self, p: Vec3) -> Coefficients {
         self.scale.coefficients(self.density(p))
     }
 
-    #[inline]
+    /// Four lookups on SIMD lanes (the same IEEE operations per lane as the scalar lookup, bit for bit) for trilinear grids with the fast
+    /// lookup and at most `2^22` voxels per xy-slice; others take the scalar lookup per lane.
+    #[inline(always)]
+    fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
+        if self.lanes_fast {
+            let d = self.trilinear_x4(points);
+            Coefficients4 {
+                mu_a: d * self.scale.sigma_a(),
+                mu_s: d * self.scale.sigma_s(),
+            }
+        } else {
+            scalar_x4(self, points, lanes)
+        }
+    }
+
+    #[inline(always)]
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
         self.majorants.along(ray, t_min, t_max)
     }

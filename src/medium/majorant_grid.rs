@@ -292,8 +292,40 @@ impl MajorantGrid {
     }
 
     /// The majorant pieces along `ray` over `[t_min, t_max]`, by a 3D DDA over the cells.
+    #[inline(always)]
     pub fn along(&self, ray: &Ray, t_min: f32, t_max: f32) -> GridMajorants<'_> {
-        let mut walk = GridMajorants {
+        let done = GridMajorants {
+            pieces: Pieces::Done,
+        };
+        let Some((t0, t1)) = self.bounds.clip(ray, t_min, t_max) else {
+            return done;
+        };
+        if t0 >= t1 || self.cells.is_empty() {
+            return done;
+        }
+        if let [bound] = self.cells[..] {
+            // One cell (a global majorant): one piece, no DDA state at all.
+            return GridMajorants {
+                pieces: if bound.majorant > 0.0 {
+                    Pieces::One(MajorantSegment {
+                        t_min: t0,
+                        t_max: t1,
+                        majorant: bound.majorant,
+                        minorant: bound.minorant,
+                    })
+                } else {
+                    Pieces::Done
+                },
+            };
+        }
+        GridMajorants {
+            pieces: Pieces::Dda(self.dda(ray, t0, t1)),
+        }
+    }
+
+    /// The DDA walk over the cells from the clipped start `t0` to `t1` (more than one cell).
+    fn dda(&self, ray: &Ray, t0: f32, t1: f32) -> Dda<'_> {
+        let mut walk = Dda {
             cells: &self.cells,
             index: 0,
             cell: [0; 3],
@@ -302,25 +334,10 @@ impl MajorantGrid {
             stride: [0; 3],
             t_next: [f32::INFINITY; 3],
             t_delta: [f32::INFINITY; 3],
-            t: 0.0,
-            t_end: 0.0,
-            done: true,
+            t: t0,
+            t_end: t1,
+            done: false,
         };
-        let Some((t0, t1)) = self.bounds.clip(ray, t_min, t_max) else {
-            return walk;
-        };
-        if t0 >= t1 || self.cells.is_empty() {
-            return walk;
-        }
-        walk.t = t0;
-        walk.t_end = t1;
-        walk.done = false;
-        if self.cells.len() == 1 {
-            // One cell: no axis steps (every `t_next` stays infinite), so the first advance
-            // ends the walk at `t1`, as the general set-up's would (its one step leaves the
-            // grid).
-            return walk;
-        }
         if self.fast {
             self.set_up_lanes(&mut walk, ray, t0);
         } else {
@@ -333,7 +350,7 @@ impl MajorantGrid {
     /// for axes of at most `2^22` cells: the same IEEE operations as
     /// [`MajorantGrid::set_up_axes`], the cell index by the float floor.
     #[inline(always)]
-    fn set_up_lanes(&self, walk: &mut GridMajorants<'_>, ray: &Ray, t0: f32) {
+    fn set_up_lanes(&self, walk: &mut Dda<'_>, ray: &Ray, t0: f32) {
         let scale = Vec3A::from(self.to_cell_scale);
         let g0 = Vec3A::from(ray.at(t0)) * scale + Vec3A::from(self.to_cell_offset);
         let gd = Vec3A::from(ray.direction()) * scale;
@@ -367,7 +384,7 @@ impl MajorantGrid {
     }
 
     /// The DDA set-up of [`MajorantGrid::along`] at the clipped start `t0`, axis by axis.
-    fn set_up_axes(&self, walk: &mut GridMajorants<'_>, ray: &Ray, t0: f32) {
+    fn set_up_axes(&self, walk: &mut Dda<'_>, ray: &Ray, t0: f32) {
         let g0 = (ray.at(t0) * self.to_cell_scale + self.to_cell_offset).to_array();
         let gd = (ray.direction() * self.to_cell_scale).to_array();
         for a in 0..3 {
@@ -396,8 +413,22 @@ impl MajorantGrid {
 
 /// The [`MajorantSegment`]s of a [`MajorantGrid`] along a ray, from its 3D DDA; see
 /// [`MajorantGrid::along`]. No allocation; at most `mx + my + mz` cell steps.
-#[derive(Clone)]
+#[derive(Clone, Debug)]
 pub struct GridMajorants<'a> {
+    pieces: Pieces<'a>,
+}
+
+/// What is left of a [`GridMajorants`]: nothing, the one piece of a one-cell grid, or a DDA.
+#[derive(Clone, Debug)]
+enum Pieces<'a> {
+    Done,
+    One(MajorantSegment),
+    Dda(Dda<'a>),
+}
+
+/// The 3D DDA state over a grid of more than one cell.
+#[derive(Clone)]
+struct Dda<'a> {
     cells: &'a [CellBound],
     /// Linear index of the current cell.
     index: usize,
@@ -418,9 +449,9 @@ pub struct GridMajorants<'a> {
     done: bool,
 }
 
-impl fmt::Debug for GridMajorants<'_> {
+impl fmt::Debug for Dda<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("GridMajorants")
+        f.debug_struct("Dda")
             .field("cell", &self.cell)
             .field("t", &self.t)
             .field("t_end", &self.t_end)
@@ -429,7 +460,7 @@ impl fmt::Debug for GridMajorants<'_> {
     }
 }
 
-impl GridMajorants<'_> {
+impl Dda<'_> {
     /// Move to the next cell along the ray (Amanatides, Woo 1987): step the axis whose face
     /// comes first; `t` becomes the crossing distance, or `t_end` when the walk is over.
     #[inline]
@@ -459,8 +490,25 @@ impl GridMajorants<'_> {
 impl Iterator for GridMajorants<'_> {
     type Item = MajorantSegment;
 
-    #[inline]
+    #[inline(always)]
     fn next(&mut self) -> Option<MajorantSegment> {
+        match &mut self.pieces {
+            Pieces::Done => None,
+            Pieces::One(piece) => {
+                let piece = *piece;
+                self.pieces = Pieces::Done;
+                Some(piece)
+            }
+            Pieces::Dda(dda) => dda.next_piece(),
+        }
+    }
+}
+
+impl Dda<'_> {
+    /// The next run of equal cells with a non-zero majorant (out of line: the walk inlines
+    /// only the one-cell case).
+    #[inline(never)]
+    fn next_piece(&mut self) -> Option<MajorantSegment> {
         while !self.done {
             let bound = self.cells[self.index];
             let t_min = self.t;
@@ -490,7 +538,7 @@ mod tests {
     use crate::random::uniform;
 
     /// The walk state a set-up leaves, field by field (floats by their bits).
-    fn state(w: &GridMajorants<'_>) -> impl PartialEq + fmt::Debug {
+    fn state(w: &Dda<'_>) -> impl PartialEq + fmt::Debug {
         let bits = |v: [f32; 3]| v.map(f32::to_bits);
         (
             (w.index, w.cell, w.step, w.limit, w.stride),
@@ -527,10 +575,9 @@ mod tests {
                 }
                 let Ok(ray) = Ray::new(o, d) else { continue };
                 let t_min = if i % 5 == 0 { 0.0 } else { u() };
-                let walk = majorants.along(&ray, t_min, f32::INFINITY);
-                if walk.done {
+                let Pieces::Dda(walk) = majorants.along(&ray, t_min, f32::INFINITY).pieces else {
                     continue;
-                }
+                };
                 let mut reference = walk.clone();
                 reference.index = 0;
                 reference.step = [0; 3];

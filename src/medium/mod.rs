@@ -11,6 +11,7 @@ mod dyn_medium;
 mod fog;
 mod grid;
 mod homogeneous;
+mod lanes;
 mod majorant_grid;
 mod majorant_segment;
 mod procedural;
@@ -22,6 +23,7 @@ pub use dyn_medium::DynMedium;
 pub use fog::{ExponentialFog, ExponentialFogError};
 pub use grid::{Grid, GridError, Interpolation};
 pub use homogeneous::{Homogeneous, HomogeneousError};
+pub use lanes::{Coefficients4, LANES, Points4};
 pub use majorant_grid::{CellBound, GridMajorants, MajorantGrid, MajorantGridError};
 pub use majorant_segment::MajorantSegment;
 pub use procedural::{Procedural, ProceduralError};
@@ -42,6 +44,27 @@ pub trait Medium {
 
     /// The coefficients `mu_a`, `mu_s` at `p`: one lookup.
     fn coefficients(&self, p: Vec3) -> Coefficients;
+
+    /// Whether [`Medium::coefficients_x4`] computes four lookups for about the price of one
+    /// (SIMD lanes): then the walk batches a piece's tentative collisions four at a time.
+    /// `false` by default, and for [`crate::counting::Counting`], so that counted lookups
+    /// are exactly those an estimator uses (a batch may evaluate up to three lanes past the
+    /// collision where a tracker stops; their time shows in nanoseconds, not in lookups).
+    const VECTORISED_LOOKUP: bool = false;
+
+    /// The coefficients at the first `lanes` of four points (`1 <= lanes <= 4`): `lanes`
+    /// lookups, each lane bit for bit [`Medium::coefficients`] at its point. The walk batches
+    /// the tentative collisions of a piece four at a time and calls this; a medium whose
+    /// lookup vectorises (the [`Grid`]) computes the four on SIMD lanes.
+    ///
+    /// Lanes at and beyond `lanes` are unused: an implementation may leave them zero or
+    /// compute them from whatever points they hold (it must not fail on any value there),
+    /// and a wrapper that counts lookups counts `lanes`. The default performs the `lanes`
+    /// scalar lookups.
+    #[inline]
+    fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
+        lanes::scalar_x4(self, points, lanes)
+    }
 
     /// Emitted radiance `Le` at `p` (the source term is `mu_a Le`); none by default.
     #[inline]
@@ -71,9 +94,16 @@ impl<M: Medium + ?Sized> Medium for &M {
     where
         Self: 'a;
 
+    const VECTORISED_LOOKUP: bool = M::VECTORISED_LOOKUP;
+
     #[inline]
     fn coefficients(&self, p: Vec3) -> Coefficients {
         (**self).coefficients(p)
+    }
+
+    #[inline]
+    fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
+        (**self).coefficients_x4(points, lanes)
     }
 
     #[inline]

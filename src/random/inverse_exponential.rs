@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-/// A standard exponential variate `-ln(1 - u)`, `u` uniform in `[0, 1)` (the [`uniform`] of
+/// A standard exponential variate `-ln(1 - u)`, `u` uniform in `[0, 1)` (the [`uniform`](super::uniform) of
 /// the same `u32`): finite and `>= 0`, and correctly rounded to f32 for every one of the
 /// `2^24` values of `u`. Divide by a rate `mu` for a free path with pdf `mu exp(-mu s)`.
 #[inline]

@@ -3,6 +3,12 @@
 //! Drawing them here (and not through `rand`'s distributions or the platform's `libm`) pins
 //! the exact mapping from bits to numbers, so a fixed seed gives the same estimate on every
 //! machine and version: every variate here is pure IEEE-754 arithmetic on the bits.
+//!
+//! Two standard exponentials: [`standard_exponential`], the inversion `-ln(1 - u)`,
+//! correctly rounded and monotone in `u` (for closed-form distance sampling, where a
+//! monotone map from `u` keeps stratification), and [`exponential_and_uniform`], the ziggurat
+//! method with a second, independent uniform from the same 64 bits, about four times
+//! cheaper (the walk's free paths and delta tracking's acceptance).
 
 use rand::Rng;
 

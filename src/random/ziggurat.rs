@@ -144,7 +144,7 @@ const fn tables() -> Tables {
 /// One 64-bit generator output gives both in 97.8% of calls: its low 8 bits pick the
 /// layer, its top 24 bits the magnitude, and bits 8 to 31 the uniform (bits the acceptance
 /// never looks at, so `u` stays uniform and independent of `x` whatever was rejected). The
-/// other calls draw a few more outputs (see the [module](self) documentation).
+/// other calls draw a few more outputs (the ziggurat of Marsaglia and Tsang 2000: 256 layers, a shifted exponential for the tail beyond `r = 7.697`, a wedge test with an own `exp`).
 ///
 /// ```
 /// use volumetrics::random::exponential_and_uniform;
