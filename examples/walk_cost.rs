@@ -7,8 +7,9 @@
 //!     target/release/examples/walk_cost ESTIMATOR 10000 64 1 1 --once
 //! ```
 //!
-//! `ESTIMATOR` is `ratio`, `ratio-no-roulette`, `delta` or `lookup` (bare lookups at 10 points
-//! along each ray); the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
+//! `ESTIMATOR` is `ratio`, `ratio-no-roulette`, `delta`, `lookup` (bare lookups at 10 points
+//! along each ray) or `interleaved` (ratio, delta and bare lookups at ratio tracking's own
+//! points, alternated over 15 rounds: the ratios between them from one machine state); the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
 //! extinction multiplied by `SCALE` (default 1: peak `mu_t = 15`) under a `CELLS^3` majorant
 //! grid (default 1: one global majorant), on 256 fixed rays. Collisions are counted with
 //! `Counting` in a separate pass. Without `--once` the workload runs 7 more times and the best
@@ -77,6 +78,80 @@ fn counted(which: &str, n: usize, grid: &Counting<&Grid>, rays: &[Ray], points: 
     workload(which, n, grid, rays, points)
 }
 
+/// A medium that records the points of its lookups (scalar lookups only, so the walk goes
+/// one collision at a time over it).
+struct Recording<'m> {
+    inner: &'m Grid,
+    points: std::cell::RefCell<Vec<Vec3>>,
+}
+
+impl Medium for Recording<'_> {
+    type Majorants<'a>
+        = <Grid as Medium>::Majorants<'a>
+    where
+        Self: 'a;
+
+    fn coefficients(&self, p: Vec3) -> volumetrics::Coefficients {
+        self.points.borrow_mut().push(p);
+        self.inner.coefficients(p)
+    }
+
+    fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
+        self.inner.majorants(ray, t_min, t_max)
+    }
+}
+
+/// Ratio tracking, delta tracking and bare lookups at ratio tracking's points, measured in
+/// alternation (15 rounds, the best and the median of each), so that the ratios between
+/// them come from the same machine state.
+fn interleaved(n: usize, grid: &Grid, rays: &[Ray]) {
+    let recording = Recording {
+        inner: grid,
+        points: std::cell::RefCell::new(Vec::new()),
+    };
+    let mut rng = rand_pcg::Pcg64Mcg::new(7);
+    for i in 0..n {
+        RatioTracking::default().transmittance(&recording, &rays[i % rays.len()], 4.0, &mut rng);
+    }
+    let walk_points = recording.points.into_inner();
+    let count = |which: &str| {
+        let counting = Counting::new(grid);
+        black_box(counted(which, n, &counting, rays, &[]));
+        counting.lookups() as f64
+    };
+    let elements = [count("ratio"), count("delta"), walk_points.len() as f64];
+    let names = ["ratio", "delta", "lookup"];
+    let mut times: [Vec<f64>; 3] = Default::default();
+    for _ in 0..15 {
+        for (k, which) in names.iter().enumerate() {
+            let start = thread_cpu_ns();
+            if *which == "lookup" {
+                black_box(measured(which, rays.len(), grid, rays, &walk_points));
+            } else {
+                black_box(measured(which, n, grid, rays, &[]));
+            }
+            times[k].push((thread_cpu_ns() - start) / elements[k]);
+        }
+    }
+    let mut best = [0.0; 3];
+    for (k, t) in times.iter_mut().enumerate() {
+        t.sort_by(f64::total_cmp);
+        best[k] = t[0];
+        println!(
+            "{}: {:.0} elements, ns per element: best {:.2}, median {:.2}",
+            names[k],
+            elements[k],
+            t[0],
+            t[t.len() / 2]
+        );
+    }
+    println!(
+        "best ratio / lookup = {:.2}, delta / lookup = {:.2}",
+        best[0] / best[2],
+        best[1] / best[2]
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let once = args.iter().any(|a| a == "--once");
@@ -119,6 +194,10 @@ fn main() {
         .map(|i| rays[i / 10].at(1.0 + (i % 10) as f32 * 0.1 + uniform(&mut rng) * 0.1))
         .collect();
 
+    if which == "interleaved" {
+        interleaved(n, &grid, &rays);
+        return;
+    }
     let counting = Counting::new(&grid);
     black_box(counted(&which, n, &counting, &rays, &points));
     let elements = if which == "lookup" {

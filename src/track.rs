@@ -80,6 +80,42 @@ pub struct TentativeCollision<'s> {
     pub u: f32,
 }
 
+/// Up to four consecutive tentative collisions of one piece, looked up together: what
+/// [`TrackVisitor::collide_batch`] sees. Lane `k < lanes` is the collision
+/// [`CollisionBatch::collision`]`(k)`; later lanes hold unused values.
+#[derive(Clone, Copy, Debug)]
+pub struct CollisionBatch<'s> {
+    /// Distances along the ray, increasing.
+    pub t: [f32; LANES],
+    /// The points `x(t_k)`.
+    pub points: Points4,
+    /// The coefficients looked up at the points.
+    pub coefficients: Coefficients4,
+    /// The collisions' own uniforms ([`TentativeCollision::u`]).
+    pub u: [f32; LANES],
+    /// How many lanes are collisions (`1..=4`).
+    pub lanes: usize,
+    /// The piece the collisions lie on.
+    pub segment: &'s MajorantSegment,
+    /// The rate the collisions were drawn with.
+    pub rate: f32,
+}
+
+impl<'s> CollisionBatch<'s> {
+    /// The tentative collision of lane `k < lanes`.
+    #[inline(always)]
+    pub fn collision(&self, k: usize) -> TentativeCollision<'s> {
+        TentativeCollision {
+            t: self.t[k],
+            point: self.points.point(k),
+            coefficients: self.coefficients.lane(k),
+            segment: self.segment,
+            rate: self.rate,
+            u: self.u[k],
+        }
+    }
+}
+
 /// How a walk ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum WalkEnd {
@@ -110,6 +146,19 @@ pub trait TrackVisitor {
     /// Called at each tentative collision.
     fn collide<R: Rng + ?Sized>(&mut self, collision: &TentativeCollision<'_>, rng: &mut R)
     -> Step;
+
+    /// Called with a batch of consecutive tentative collisions (the walk's batches on media
+    /// with [`Medium::VECTORISED_LOOKUP`]); returns the lane at which the walk stops, if any.
+    /// Must decide exactly as [`TrackVisitor::collide`] on the lanes in order (the default
+    /// does just that); a visitor overrides it to decide on SIMD lanes.
+    #[inline(always)]
+    fn collide_batch<R: Rng + ?Sized>(
+        &mut self,
+        batch: &CollisionBatch<'_>,
+        rng: &mut R,
+    ) -> Option<usize> {
+        (0..batch.lanes).find(|&k| self.collide(&batch.collision(k), rng) == Step::Stop)
+    }
 }
 
 /// Walk `ray` over `[0, t_max]` through `medium`'s majorant pieces, driving `visitor`.
@@ -272,29 +321,21 @@ where
         let us = [u0, u1, u2, u3];
         let lanes = 1 + (t1 < t_end) as usize + (t2 < t_end) as usize + (t3 < t_end) as usize;
         let points = Points4::along(ray.origin(), ray.direction(), Vec4::new(t0, t1, t2, t3));
-        // One lane alone (sparse pieces) is looked up by the scalar lookup; several by
-        // the medium's four-lane lookup, whose lanes are independent and overlap.
-        let looked_up = if lanes == 1 {
-            let mut one = Coefficients4::default();
-            one.set_lane(0, medium.coefficients(points.point(0)));
-            one
-        } else {
-            medium.coefficients_x4(&points, lanes)
-        };
+        let looked_up = medium.coefficients_x4(&points, lanes);
         for k in 0..lanes {
-            let coefficients = looked_up.lane(k);
-            crate::checks::check_majorant(coefficients.mu_t(), segment);
-            let collision = TentativeCollision {
-                t: ts[k],
-                point: points.point(k),
-                coefficients,
-                segment,
-                rate,
-                u: us[k],
-            };
-            if visitor.collide(&collision, rng) == Step::Stop {
-                return Some(ts[k]);
-            }
+            crate::checks::check_majorant(looked_up.lane(k).mu_t(), segment);
+        }
+        let batch = CollisionBatch {
+            t: ts,
+            points,
+            coefficients: looked_up,
+            u: us,
+            lanes,
+            segment,
+            rate,
+        };
+        if let Some(k) = visitor.collide_batch(&batch, rng) {
+            return Some(ts[k]);
         }
         if lanes < LANES {
             return None;

@@ -78,7 +78,7 @@ pub struct MajorantGrid {
     /// `m - 1` per axis as floats: the last cell, for the float floor of the DDA set-up.
     last_cell: Vec3A,
     /// Linear-index strides `[1, mx, mx my]`.
-    strides: [isize; 3],
+    strides: [i32; 3],
     /// Whether every axis has at most `2^22` cells (the float floor is exact there).
     fast: bool,
 }
@@ -88,7 +88,7 @@ pub struct MajorantGrid {
 pub enum MajorantGridError {
     /// A resolution component is zero.
     ZeroResolution,
-    /// The cell count overflows `usize`.
+    /// The cell count exceeds `2^31 - 1`.
     TooLarge,
 }
 
@@ -98,7 +98,7 @@ impl fmt::Display for MajorantGridError {
             MajorantGridError::ZeroResolution => {
                 "majorant grid resolution must be non-zero on every axis"
             }
-            MajorantGridError::TooLarge => "majorant grid cell count overflows usize",
+            MajorantGridError::TooLarge => "majorant grid cell count exceeds 2^31 - 1",
         })
     }
 }
@@ -181,6 +181,8 @@ impl MajorantGrid {
     /// The bounds of `grid`'s interpolated `mu_t` over `resolution = [mx, my, mz]` cells.
     pub fn new(grid: &Grid, resolution: [usize; 3]) -> Result<Self, MajorantGridError> {
         match voxel_count(resolution) {
+            // The DDA keeps cell indices and strides in i32 (a smaller walk state).
+            Ok(count) if count > i32::MAX as usize => Err(MajorantGridError::TooLarge),
             Ok(_) => Ok(Self::build(grid, resolution)),
             Err(super::GridError::ZeroDimension) => Err(MajorantGridError::ZeroResolution),
             Err(_) => Err(MajorantGridError::TooLarge),
@@ -244,7 +246,7 @@ impl MajorantGrid {
             to_cell_scale,
             to_cell_offset: -bounds.min() * to_cell_scale,
             last_cell: Vec3A::from(m) - Vec3A::ONE,
-            strides: [1, mx as isize, (mx * my) as isize],
+            strides: [1, mx as i32, (mx * my) as i32],
             fast: resolution.iter().all(|&m| m <= FAST_AXIS_LIMIT),
         }
     }
@@ -370,14 +372,14 @@ impl MajorantGrid {
         let (up, down) = (up.bitmask(), down.bitmask());
         for (a, &cell) in cell.iter().enumerate() {
             let (up, down) = ((up >> a) & 1 != 0, (down >> a) & 1 != 0);
-            let step = up as isize - down as isize;
-            walk.cell[a] = cell as isize;
+            let step = up as i32 - down as i32;
+            walk.cell[a] = cell as i32;
             walk.index += cell * self.strides[a] as usize;
             walk.step[a] = step;
             walk.limit[a] = if up {
-                self.resolution[a] as isize
+                self.resolution[a] as i32
             } else {
-                -(down as isize)
+                -(down as i32)
             };
             walk.stride[a] = step * self.strides[a];
         }
@@ -390,14 +392,14 @@ impl MajorantGrid {
         for a in 0..3 {
             let m = self.resolution[a];
             let cell = (g0[a].max(0.0) as usize).min(m - 1);
-            walk.cell[a] = cell as isize;
+            walk.cell[a] = cell as i32;
             walk.index += cell * self.strides[a] as usize;
             // Crossing the next face along the axis; an axis with a +-0.0 component never
             // steps (its t_next stays infinite).
             let inv = gd[a].recip();
             if gd[a] > 0.0 {
                 walk.step[a] = 1;
-                walk.limit[a] = m as isize;
+                walk.limit[a] = m as i32;
                 walk.t_next[a] = t0 + ((cell + 1) as f32 - g0[a]) * inv;
                 walk.t_delta[a] = inv;
             } else if gd[a] < 0.0 {
@@ -432,12 +434,12 @@ struct Dda<'a> {
     cells: &'a [CellBound],
     /// Linear index of the current cell.
     index: usize,
-    cell: [isize; 3],
-    step: [isize; 3],
+    cell: [i32; 3],
+    step: [i32; 3],
     /// The cell index past the grid in the step direction.
-    limit: [isize; 3],
+    limit: [i32; 3],
     /// Linear-index change of one step on each axis.
-    stride: [isize; 3],
+    stride: [i32; 3],
     /// Distance at which the ray crosses the next cell face on each axis.
     t_next: [f32; 3],
     /// Distance between face crossings on each axis.
@@ -482,7 +484,7 @@ impl Dda<'_> {
             return;
         }
         self.t = self.t.max(n[a]);
-        self.index = self.index.wrapping_add_signed(self.stride[a]);
+        self.index = self.index.wrapping_add_signed(self.stride[a] as isize);
         self.t_next[a] += self.t_delta[a];
     }
 }

@@ -1,8 +1,8 @@
 use super::TransmittanceEstimator;
 use crate::Ray;
 use crate::medium::{Coefficients, Medium};
-use crate::track::{Step, TentativeCollision, TrackVisitor, WalkEnd, walk};
-use glam::Vec3;
+use crate::track::{CollisionBatch, Step, TentativeCollision, TrackVisitor, WalkEnd, walk};
+use glam::{Vec3, Vec4};
 use rand::Rng;
 
 /// Delta tracking (Woodcock et al. 1965) as a transmittance estimator, the *track-length*
@@ -12,7 +12,7 @@ use rand::Rng;
 /// acceptance at `1` and biases `T` upward.
 ///
 /// ```
-/// use glam::Vec3;
+/// use glam::{Vec3, Vec4};
 /// use volumetrics::medium::Homogeneous;
 /// use volumetrics::transmittance::{DeltaTracking, TransmittanceEstimator};
 /// use volumetrics::Ray;
@@ -43,6 +43,25 @@ impl TrackVisitor for RealCollision {
         } else {
             Step::Continue
         }
+    }
+
+    /// The four acceptance tests `u rate < mu_t` on SIMD lanes (the same IEEE operations per
+    /// lane); the first accepted lane stops the walk.
+    #[inline(always)]
+    fn collide_batch<R: Rng + ?Sized>(
+        &mut self,
+        b: &CollisionBatch<'_>,
+        _: &mut R,
+    ) -> Option<usize> {
+        let c = &b.coefficients;
+        let accepted = (Vec4::from_array(b.u) * b.rate)
+            .cmplt(c.mu_a + c.mu_s)
+            .bitmask();
+        let k = (accepted & ((1 << b.lanes) - 1)).trailing_zeros() as usize;
+        (k < b.lanes).then(|| {
+            self.hit = Some((b.points.point(k), c.lane(k)));
+            k
+        })
     }
 }
 

@@ -1,7 +1,8 @@
 use super::{Roulette, TransmittanceEstimator};
 use crate::Ray;
 use crate::medium::Medium;
-use crate::track::{Step, TentativeCollision, TrackVisitor, walk};
+use crate::track::{CollisionBatch, Step, TentativeCollision, TrackVisitor, walk};
+use glam::Vec4;
 use rand::Rng;
 
 /// Ratio tracking (Cramer 1978; Novak, Selle, Jarosz 2014): walk tentative collisions with the
@@ -102,6 +103,36 @@ impl TrackVisitor for RatioProduct {
     #[inline]
     fn collide<R: Rng + ?Sized>(&mut self, c: &TentativeCollision<'_>, rng: &mut R) -> Step {
         self.multiply(1.0 - c.coefficients.mu_t() / c.rate, rng)
+    }
+
+    /// The four factors `1 - mu_t / rate` on SIMD lanes (the same IEEE operations per lane),
+    /// multiplied in order. When every factor lies in `[0, 1]` the weight only shrinks, so
+    /// if the final weight still needs no roulette (and is above the denormal stop) no
+    /// intermediate one did: the batch is decided with one comparison. Otherwise the lanes
+    /// are decided one by one, exactly as [`TrackVisitor::collide`].
+    #[inline(always)]
+    fn collide_batch<R: Rng + ?Sized>(
+        &mut self,
+        batch: &CollisionBatch<'_>,
+        rng: &mut R,
+    ) -> Option<usize> {
+        let c = &batch.coefficients;
+        let factors = (Vec4::ONE - (c.mu_a + c.mu_s) / batch.rate).to_array();
+        let lanes = batch.lanes;
+        let mut weight = self.weight;
+        let mut in_unit = true;
+        for &f in &factors[..lanes] {
+            weight *= f;
+            in_unit &= (0.0..=1.0).contains(&f);
+        }
+        let floor = self
+            .roulette
+            .map_or(f32::MIN_POSITIVE, |r| r.threshold().max(f32::MIN_POSITIVE));
+        if in_unit && weight >= floor {
+            self.weight = weight;
+            return None;
+        }
+        (0..lanes).find(|&k| self.multiply(factors[k], rng) == Step::Stop)
     }
 }
 

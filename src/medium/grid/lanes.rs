@@ -71,7 +71,11 @@ impl Grid {
     /// lanes outside the box come out `0`.
     #[inline(always)]
     pub(super) fn trilinear_x4(&self, p: &Points4) -> Vec4 {
-        let k = &self.lane_constants;
+        // Read the constants through an opaque reference, where they are used: otherwise the
+        // compiler hoists all sixteen vectors out of the walk's loop and spills them to the
+        // stack at every majorant piece (about 30 instructions per estimate, measured with
+        // callgrind); as memory operands they cost nothing extra.
+        let k = std::hint::black_box(&self.lane_constants);
         let inside = p.x.cmpge(k.lo[0])
             & p.x.cmple(k.hi[0])
             & p.y.cmpge(k.lo[1])
