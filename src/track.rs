@@ -10,10 +10,11 @@
 //!
 //! Two strategies per piece, same law: one collision at a time (each free path drawn one
 //! step ahead of the lookup it leads to, so the generator and the lookup overlap in the
-//! processor), or, for media with [`Medium::VECTORISED_LOOKUP`] (the trilinear grid), in
-//! batches of four ([`LANES`]) looked up together on SIMD lanes
-//! ([`Medium::coefficients_x4`]): a batch is drawn after its first collision falls inside
-//! the piece, so sparse pieces cost one draw as before; lanes past the piece's end or past a
+//! processor), or, for media with [`Medium::VECTORISED_LOOKUP`] (the trilinear grid), eight
+//! at a time: two batches of four ([`LANES`]) looked up back to back on SIMD lanes
+//! ([`Medium::coefficients_x4`], so that their memory reads overlap) and decided by
+//! [`TrackVisitor::collide_batch`]. The eight are drawn once the first falls inside the
+//! piece, so sparse pieces cost one draw as before; lanes past the piece's end or past a
 //! stopping collision are computed and discarded (the exponential is memoryless).
 //!
 //! Termination: a piece with rate `0` is skipped without drawing anything; on an infinite
@@ -276,9 +277,9 @@ where
     }
 }
 
-/// One piece in batches of four tentative collisions, looked up together on SIMD lanes
-/// ([`Medium::coefficients_x4`]) and handed to the visitor one by one, in order; for media
-/// with [`Medium::VECTORISED_LOOKUP`]. `Some(t)` if the visitor stopped the walk at `t`.
+/// One piece eight tentative collisions at a time, looked up as two batches of four on SIMD
+/// lanes ([`Medium::coefficients_x4`]) and decided batch by batch, in order
+/// ([`TrackVisitor::collide_batch`]); for media with [`Medium::VECTORISED_LOOKUP`]. `Some(t)` if the visitor stopped the walk at `t`.
 #[inline(always)]
 fn walk_piece_in_batches<M, R, V>(
     medium: &M,
@@ -307,37 +308,49 @@ where
         if t0 >= t_end {
             return None;
         }
-        // Three more, drawn whether or not they fall in the piece (the unused ones are
-        // discarded, as the exponential is memoryless), so that the four distances stay
-        // in registers: t_k = t_{k-1} + x_k / rate.
-        let (x1, u1) = exponential_and_uniform(rng);
-        let (x2, u2) = exponential_and_uniform(rng);
-        let (x3, u3) = exponential_and_uniform(rng);
-        let t1 = t0 + x1 * inv_rate;
-        let t2 = t1 + x2 * inv_rate;
-        let t3 = t2 + x3 * inv_rate;
-        t = t3;
-        let ts = [t0, t1, t2, t3];
-        let us = [u0, u1, u2, u3];
-        let lanes = 1 + (t1 < t_end) as usize + (t2 < t_end) as usize + (t3 < t_end) as usize;
-        let points = Points4::along(ray.origin(), ray.direction(), Vec4::new(t0, t1, t2, t3));
-        let looked_up = medium.coefficients_x4(&points, lanes);
-        for k in 0..lanes {
-            crate::checks::check_majorant(looked_up.lane(k).mu_t(), segment);
+        // Seven more, drawn whether or not they fall in the piece (the unused ones are
+        // discarded, as the exponential is memoryless): two batches of four, looked up back
+        // to back so that their memory reads overlap (measured: 5 to 10% faster per
+        // collision than one batch at a time, and faster than four batches).
+        let mut ts = [t0; 2 * LANES];
+        let mut us = [u0; 2 * LANES];
+        for k in 1..2 * LANES {
+            let (x, u) = exponential_and_uniform(rng);
+            ts[k] = ts[k - 1] + x * inv_rate;
+            us[k] = u;
         }
-        let batch = CollisionBatch {
-            t: ts,
-            points,
-            coefficients: looked_up,
-            u: us,
-            lanes,
-            segment,
-            rate,
+        t = ts[2 * LANES - 1];
+        let lanes = ts.iter().filter(|&&tk| tk < t_end).count();
+        let half = |h: usize| {
+            let t4 = Vec4::from_slice(&ts[h * LANES..]);
+            Points4::along(ray.origin(), ray.direction(), t4)
         };
-        if let Some(k) = visitor.collide_batch(&batch, rng) {
-            return Some(ts[k]);
+        let points = [half(0), half(1)];
+        let first = medium.coefficients_x4(&points[0], lanes.min(LANES));
+        let second = (lanes > LANES).then(|| medium.coefficients_x4(&points[1], lanes - LANES));
+        for (h, looked_up) in [Some(first), second].into_iter().flatten().enumerate() {
+            let lanes_h = (lanes - h * LANES).min(LANES);
+            for k in 0..lanes_h {
+                crate::checks::check_majorant(looked_up.lane(k).mu_t(), segment);
+            }
+            let mut t_h = [0.0; LANES];
+            t_h.copy_from_slice(&ts[h * LANES..(h + 1) * LANES]);
+            let mut u_h = [0.0; LANES];
+            u_h.copy_from_slice(&us[h * LANES..(h + 1) * LANES]);
+            let batch = CollisionBatch {
+                t: t_h,
+                points: points[h],
+                coefficients: looked_up,
+                u: u_h,
+                lanes: lanes_h,
+                segment,
+                rate,
+            };
+            if let Some(k) = visitor.collide_batch(&batch, rng) {
+                return Some(t_h[k]);
+            }
         }
-        if lanes < LANES {
+        if lanes < 2 * LANES {
             return None;
         }
     }

@@ -3,8 +3,8 @@
 //! lookup convention) fails this test and must update the pins deliberately, saying why in
 //! its commit. The pins are sums of 64 estimates, so one changed draw shows.
 //!
-//! The grid's pins also pin the walk's batching (a grid's tentative collisions are drawn and
-//! looked up four at a time).
+//! The grid's pins also pin the walk's batching (a grid's tentative collisions are drawn eight
+//! at a time and looked up four at a time).
 //!
 //! The crate's own draws are pure IEEE arithmetic (`random`), but the fog's lookups call the
 //! platform's `f32::exp`: its pins hold for one libm (glibc on x86-64, where CI runs).
@@ -93,7 +93,7 @@ fn grid_estimates_are_pinned() {
         "smooth cloud 32^3",
         pinned(&cloud, &ray),
         &[
-            0x41980000, 0x416b3025, 0x415f49e3, 0x4170ce61, 0x416d0748, 0x4169613c, 0x41f0331e,
+            0x41500000, 0x415c45c2, 0x41663d27, 0x41666a6c, 0x416d0748, 0x4169613c, 0x420fb3d3,
         ],
     );
 }

@@ -305,6 +305,8 @@ fn the_law_check_detects_wrong_laws() {
 fn grid_scenes_follow_the_free_flight_law() {
     // The crate's standard grids with their 16^3 majorant grids (per-cell minorants: the
     // setting decomposition tracking was designed for), against a quadrature reference.
+    // Seeds 4 apart: `check_case` also uses `seed + 1`, and `Pcg64Mcg::new(2k)` and
+    // `new(2k + 1)` are the same stream.
     use volumetrics::scenes::{high_contrast, smooth_cloud};
     check_case(
         &grid_case("smooth cloud, centre", smooth_cloud(64), 0.5, 0.5),
@@ -312,10 +314,10 @@ fn grid_scenes_follow_the_free_flight_law() {
     );
     check_case(
         &grid_case("smooth cloud, off centre", smooth_cloud(64), 0.3, 0.6),
-        43,
+        45,
     );
     check_case(
         &grid_case("high contrast, centre", high_contrast(64), 0.5, 0.5),
-        45,
+        49,
     );
 }
