@@ -151,7 +151,8 @@ fn phase<P: PhaseFunction>(group: &mut Group<'_>, id: &str, phase: &P) -> u64 {
     inputs.len() as u64
 }
 
-/// Tracking, lookups and pieces of one medium under one majorant.
+/// Tracking (ratio with and without roulette, delta), lookups and pieces of one medium under
+/// one majorant.
 fn medium_rows<M: Medium>(
     g: &mut Group<'_>,
     name: &str,
@@ -161,15 +162,17 @@ fn medium_rows<M: Medium>(
     let ratio = RatioTracking::default();
     let ids = [
         format!("ratio/{name}"),
+        format!("ratio-no-roulette/{name}"),
         format!("delta/{name}"),
         format!("lookup/{name}"),
         format!("pieces/{name}"),
     ];
     let counts = [
         tracking(g, &ids[0], medium, &ratio, rays),
-        tracking(g, &ids[1], medium, &DeltaTracking, rays),
-        lookups(g, &ids[2], medium, rays),
-        pieces(g, &ids[3], medium, rays),
+        tracking(g, &ids[1], medium, &RatioTracking::without_roulette(), rays),
+        tracking(g, &ids[2], medium, &DeltaTracking, rays),
+        lookups(g, &ids[3], medium, rays),
+        pieces(g, &ids[4], medium, rays),
     ];
     ids.into_iter().zip(counts).collect()
 }

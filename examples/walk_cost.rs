@@ -8,8 +8,9 @@
 //! ```
 //!
 //! `ESTIMATOR` is `ratio`, `ratio-no-roulette`, `delta`, `lookup` (bare lookups at 10 points
-//! along each ray) or `interleaved` (ratio, delta and bare lookups at ratio tracking's own
-//! points, alternated over 15 rounds: the ratios between them from one machine state); the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
+//! along each ray) or `interleaved` (ratio with and without roulette, delta and bare lookups
+//! at ratio tracking's own points, alternated over 15 rounds: the ratios between them from
+//! one machine state); the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
 //! extinction multiplied by `SCALE` (default 1: peak `mu_t = 15`) under a `CELLS^3` majorant
 //! grid (default 1: one global majorant), on 256 fixed rays. Collisions are counted with
 //! `Counting` in a separate pass. Without `--once` the workload runs 7 more times and the best
@@ -101,7 +102,8 @@ impl Medium for Recording<'_> {
     }
 }
 
-/// Ratio tracking, delta tracking and bare lookups at ratio tracking's points, measured in
+/// Ratio tracking (with and without roulette), delta tracking and bare lookups at ratio
+/// tracking's points, measured in
 /// alternation (15 rounds, the best and the median of each), so that the ratios between
 /// them come from the same machine state.
 fn interleaved(n: usize, grid: &Grid, rays: &[Ray]) {
@@ -119,9 +121,14 @@ fn interleaved(n: usize, grid: &Grid, rays: &[Ray]) {
         black_box(counted(which, n, &counting, rays, &[]));
         counting.lookups() as f64
     };
-    let elements = [count("ratio"), count("delta"), walk_points.len() as f64];
-    let names = ["ratio", "delta", "lookup"];
-    let mut times: [Vec<f64>; 3] = Default::default();
+    let names = ["ratio", "ratio-no-roulette", "delta", "lookup"];
+    let elements = [
+        count(names[0]),
+        count(names[1]),
+        count(names[2]),
+        walk_points.len() as f64,
+    ];
+    let mut times: [Vec<f64>; 4] = Default::default();
     for _ in 0..15 {
         for (k, which) in names.iter().enumerate() {
             let start = thread_cpu_ns();
@@ -133,7 +140,7 @@ fn interleaved(n: usize, grid: &Grid, rays: &[Ray]) {
             times[k].push((thread_cpu_ns() - start) / elements[k]);
         }
     }
-    let mut best = [0.0; 3];
+    let mut best = [0.0; 4];
     for (k, t) in times.iter_mut().enumerate() {
         t.sort_by(f64::total_cmp);
         best[k] = t[0];
@@ -146,9 +153,10 @@ fn interleaved(n: usize, grid: &Grid, rays: &[Ray]) {
         );
     }
     println!(
-        "best ratio / lookup = {:.2}, delta / lookup = {:.2}",
-        best[0] / best[2],
-        best[1] / best[2]
+        "best / lookup: ratio {:.2}, ratio without roulette {:.2}, delta {:.2}",
+        best[0] / best[3],
+        best[1] / best[3],
+        best[2] / best[3]
     );
 }
 

@@ -321,34 +321,48 @@ where
         }
         t = ts[2 * LANES - 1];
         let lanes = ts.iter().filter(|&&tk| tk < t_end).count();
-        let half = |h: usize| {
-            let t4 = Vec4::from_slice(&ts[h * LANES..]);
-            Points4::along(ray.origin(), ray.direction(), t4)
+        let points_a = Points4::along(ray.origin(), ray.direction(), Vec4::from_slice(&ts[..4]));
+        let points_b = Points4::along(ray.origin(), ray.direction(), Vec4::from_slice(&ts[4..]));
+        let lanes_a = lanes.min(LANES);
+        let lanes_b = lanes - lanes_a;
+        let looked_up_a = medium.coefficients_x4(&points_a, lanes_a);
+        let looked_up_b = if lanes_b > 0 {
+            medium.coefficients_x4(&points_b, lanes_b)
+        } else {
+            Coefficients4::default()
         };
-        let points = [half(0), half(1)];
-        let first = medium.coefficients_x4(&points[0], lanes.min(LANES));
-        let second = (lanes > LANES).then(|| medium.coefficients_x4(&points[1], lanes - LANES));
-        for (h, looked_up) in [Some(first), second].into_iter().flatten().enumerate() {
-            let lanes_h = (lanes - h * LANES).min(LANES);
-            for k in 0..lanes_h {
-                crate::checks::check_majorant(looked_up.lane(k).mu_t(), segment);
-            }
-            let mut t_h = [0.0; LANES];
-            t_h.copy_from_slice(&ts[h * LANES..(h + 1) * LANES]);
-            let mut u_h = [0.0; LANES];
-            u_h.copy_from_slice(&us[h * LANES..(h + 1) * LANES]);
-            let batch = CollisionBatch {
-                t: t_h,
-                points: points[h],
-                coefficients: looked_up,
-                u: u_h,
-                lanes: lanes_h,
-                segment,
-                rate,
-            };
-            if let Some(k) = visitor.collide_batch(&batch, rng) {
-                return Some(t_h[k]);
-            }
+        for k in 0..lanes_a {
+            crate::checks::check_majorant(looked_up_a.lane(k).mu_t(), segment);
+        }
+        let batch_a = CollisionBatch {
+            t: [ts[0], ts[1], ts[2], ts[3]],
+            points: points_a,
+            coefficients: looked_up_a,
+            u: [us[0], us[1], us[2], us[3]],
+            lanes: lanes_a,
+            segment,
+            rate,
+        };
+        if let Some(k) = visitor.collide_batch(&batch_a, rng) {
+            return Some(ts[k]);
+        }
+        if lanes_b == 0 {
+            return None; // the piece ended in the first four
+        }
+        for k in 0..lanes_b {
+            crate::checks::check_majorant(looked_up_b.lane(k).mu_t(), segment);
+        }
+        let batch_b = CollisionBatch {
+            t: [ts[4], ts[5], ts[6], ts[7]],
+            points: points_b,
+            coefficients: looked_up_b,
+            u: [us[4], us[5], us[6], us[7]],
+            lanes: lanes_b,
+            segment,
+            rate,
+        };
+        if let Some(k) = visitor.collide_batch(&batch_b, rng) {
+            return Some(ts[LANES + k]);
         }
         if lanes < 2 * LANES {
             return None;
