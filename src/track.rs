@@ -331,9 +331,6 @@ where
         } else {
             Coefficients4::default()
         };
-        for k in 0..lanes_a {
-            crate::checks::check_majorant(looked_up_a.lane(k).mu_t(), segment);
-        }
         let batch_a = CollisionBatch {
             t: [ts[0], ts[1], ts[2], ts[3]],
             points: points_a,
@@ -343,14 +340,11 @@ where
             segment,
             rate,
         };
-        if let Some(k) = visitor.collide_batch(&batch_a, rng) {
-            return Some(ts[k]);
+        if let Some(t) = decide(visitor, &batch_a, rng) {
+            return Some(t);
         }
         if lanes_b == 0 {
             return None; // the piece ended in the first four
-        }
-        for k in 0..lanes_b {
-            crate::checks::check_majorant(looked_up_b.lane(k).mu_t(), segment);
         }
         let batch_b = CollisionBatch {
             t: [ts[4], ts[5], ts[6], ts[7]],
@@ -361,11 +355,25 @@ where
             segment,
             rate,
         };
-        if let Some(k) = visitor.collide_batch(&batch_b, rng) {
-            return Some(ts[LANES + k]);
+        if let Some(t) = decide(visitor, &batch_b, rng) {
+            return Some(t);
         }
         if lanes < 2 * LANES {
             return None;
         }
     }
+}
+
+/// A batch handed to the visitor (after the debug checks of its lookups): the distance at
+/// which the visitor stops the walk, if it does.
+#[inline(always)]
+fn decide<V, R>(visitor: &mut V, batch: &CollisionBatch<'_>, rng: &mut R) -> Option<f32>
+where
+    V: TrackVisitor,
+    R: Rng + ?Sized,
+{
+    for k in 0..batch.lanes {
+        crate::checks::check_majorant(batch.coefficients.lane(k).mu_t(), batch.segment);
+    }
+    visitor.collide_batch(batch, rng).map(|k| batch.t[k])
 }
