@@ -203,7 +203,10 @@ where
             inv_rate,
             t_end,
         };
-        let stopped = if M::VECTORISED_LOOKUP {
+        // Batches pay on pieces with several collisions to come; a majorant grid's small
+        // cells (a fraction of a collision each, on average) go one collision at a time.
+        let expected = (t_end - segment.t_min) * rate;
+        let stopped = if M::VECTORISED_LOOKUP && expected >= SPARSE_PIECE {
             walk_piece_in_batches(medium, ray, piece, rng, visitor)
         } else {
             walk_piece(medium, ray, piece, rng, visitor)
@@ -276,6 +279,10 @@ where
         }
     }
 }
+
+/// Below this expected number of tentative collisions on a piece (`rate` times its length),
+/// the walk takes them one at a time even on media with [`Medium::VECTORISED_LOOKUP`].
+const SPARSE_PIECE: f32 = 2.0;
 
 /// One piece eight tentative collisions at a time, looked up as two batches of four on SIMD
 /// lanes ([`Medium::coefficients_x4`]) and decided batch by batch, in order

@@ -163,3 +163,65 @@ fn unbiased_estimators_on_grids() {
         }
     }
 }
+
+/// The walk's batched path (a bare trilinear grid under one global majorant: eight tentative
+/// collisions drawn at a time, looked up on SIMD lanes, decided by `collide_batch`) keeps
+/// every estimator unbiased: against quadrature, with the crate's ratio, residual ratio and
+/// delta trackers beside the estimators of this work. (The `Counted` wrapper of the other
+/// tests turns batching off, so this test runs the grid bare.)
+#[test]
+fn unbiased_estimators_on_the_batched_walk() {
+    use volumetrics::stats::MeanVariance;
+    use volumetrics::transmittance::{DeltaTracking, RatioTracking, ResidualRatioTracking};
+    let t_max = 3.5;
+    let g = grid(Interpolation::Trilinear)
+        .with_majorant_resolution([1; 3])
+        .unwrap();
+    let mut estimators = unbiased();
+    estimators.extend([
+        ("ratio", Any::Ratio(RatioTracking::default())),
+        (
+            "ratio (no roulette)",
+            Any::Ratio(RatioTracking::without_roulette()),
+        ),
+        (
+            "residual ratio",
+            Any::Residual(ResidualRatioTracking::default()),
+        ),
+    ]);
+    for (r, ray) in rays().iter().enumerate() {
+        let tau = quadrature_tau(&g, ray, t_max);
+        let truth = (-tau).exp();
+        let pieces: Vec<_> = g.majorants(ray, 0.0, t_max).collect();
+        let mu_max = pieces.iter().map(|s| s.majorant).fold(0.0, f32::max) as f64;
+        // The walk batches pieces with at least two expected tentative collisions.
+        let expected: f32 = pieces.iter().map(|s| s.majorant * s.length()).sum();
+        assert!(
+            expected >= 2.0,
+            "ray {r}: {expected} expected collisions: not batched"
+        );
+        let resolution = 4.0 * truth * pieces.len() as f64 * mu_max * (f32::EPSILON * t_max) as f64;
+        for (i, (name, estimator)) in estimators.iter().enumerate() {
+            let mut rng = Pcg64Mcg::new((1000 + 10 * r + 2 * i) as u128 * 2 + 1);
+            let values: MeanVariance = (0..20_000)
+                .map(|_| estimator.transmittance(&g, ray, t_max, &mut rng) as f64)
+                .collect();
+            assert_unbiased_within(
+                &format!("batched / ray {r} / {name}"),
+                &values,
+                truth,
+                resolution,
+            );
+        }
+        let mut rng = Pcg64Mcg::new(5001 + 4 * r as u128);
+        let delta: MeanVariance = (0..20_000)
+            .map(|_| DeltaTracking.transmittance(&g, ray, t_max, &mut rng) as f64)
+            .collect();
+        let sigma = (truth * (1.0 - truth) / 20_000.0).sqrt();
+        assert!(
+            (delta.mean() - truth).abs() <= 4.0 * sigma + resolution,
+            "batched / ray {r} / delta: {} vs {truth}",
+            delta.mean()
+        );
+    }
+}

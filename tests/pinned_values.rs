@@ -3,8 +3,9 @@
 //! lookup convention) fails this test and must update the pins deliberately, saying why in
 //! its commit. The pins are sums of 64 estimates, so one changed draw shows.
 //!
-//! The grid's pins also pin the walk's batching (a grid's tentative collisions are drawn eight
-//! at a time and looked up four at a time).
+//! The grid pins cover both paths of the walk: the default 16^3 majorant grid, whose sparse
+//! pieces go one collision at a time, and one global majorant, whose pieces are batched
+//! (eight collisions at a time, looked up on SIMD lanes).
 //!
 //! The crate's own draws are pure IEEE arithmetic (`random`), but the fog's lookups call the
 //! platform's `f32::exp`: its pins hold for one libm (glibc on x86-64, where CI runs).
@@ -93,7 +94,23 @@ fn grid_estimates_are_pinned() {
         "smooth cloud 32^3",
         pinned(&cloud, &ray),
         &[
-            0x41500000, 0x415c45c2, 0x41663d27, 0x41666a6c, 0x416d0748, 0x4169613c, 0x420fb3d3,
+            0x41a00000, 0x416da417, 0x4160c1d5, 0x416750eb, 0x416d0748, 0x4169613c, 0x421054bc,
+        ],
+    );
+}
+
+#[test]
+fn batched_grid_estimates_are_pinned() {
+    // One global majorant: the walk's batched path.
+    let cloud = scenes::smooth_cloud(32)
+        .with_majorant_resolution([1; 3])
+        .unwrap();
+    let ray = Ray::new(Vec3::new(-0.5, 0.15, 0.5), Vec3::new(1.0, 0.05, 0.05)).unwrap();
+    check(
+        "smooth cloud 32^3, global majorant",
+        pinned(&cloud, &ray),
+        &[
+            0x41880000, 0x417dfa38, 0x417f2dbd, 0x4174de36, 0x4166852b, 0x41695bd4, 0x41f059a2,
         ],
     );
 }

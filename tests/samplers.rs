@@ -320,4 +320,11 @@ fn grid_scenes_follow_the_free_flight_law() {
         &grid_case("high contrast, centre", high_contrast(64), 0.5, 0.5),
         49,
     );
+    // One global majorant: the walk's batched path (eight collisions at a time on SIMD
+    // lanes) instead of the one-at-a-time walk of the sparse 16^3 cells.
+    let global = smooth_cloud(64).with_majorant_resolution([1; 3]).unwrap();
+    check_case(
+        &grid_case("smooth cloud, global majorant", global, 0.3, 0.6),
+        53,
+    );
 }

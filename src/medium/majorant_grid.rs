@@ -507,9 +507,8 @@ impl Iterator for GridMajorants<'_> {
 }
 
 impl Dda<'_> {
-    /// The next run of equal cells with a non-zero majorant (out of line: the walk inlines
-    /// only the one-cell case).
-    #[inline(never)]
+    /// The next run of equal cells with a non-zero majorant.
+    #[inline(always)]
     fn next_piece(&mut self) -> Option<MajorantSegment> {
         while !self.done {
             let bound = self.cells[self.index];
