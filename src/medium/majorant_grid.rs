@@ -508,7 +508,7 @@ impl Iterator for GridMajorants<'_> {
 
 impl Dda<'_> {
     /// The next run of equal cells with a non-zero majorant.
-    #[inline(always)]
+    #[inline]
     fn next_piece(&mut self) -> Option<MajorantSegment> {
         while !self.done {
             let bound = self.cells[self.index];

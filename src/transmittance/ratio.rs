@@ -117,13 +117,15 @@ impl TrackVisitor for RatioProduct {
         rng: &mut R,
     ) -> Option<usize> {
         let c = &batch.coefficients;
-        let factors = (Vec4::ONE - (c.mu_a + c.mu_s) / batch.rate).to_array();
+        let factors = Vec4::ONE - (c.mu_a + c.mu_s) / batch.rate;
         let lanes = batch.lanes;
+        // All used factors in [0, 1] (lanes past `lanes` masked in).
+        let in_unit_mask = (factors.cmpge(Vec4::ZERO) & factors.cmple(Vec4::ONE)).bitmask();
+        let in_unit = (in_unit_mask | (0b1111 << lanes)) & 0b1111 == 0b1111;
+        let factors = factors.to_array();
         let mut weight = self.weight;
-        let mut in_unit = true;
         for &f in &factors[..lanes] {
             weight *= f;
-            in_unit &= (0.0..=1.0).contains(&f);
         }
         let floor = self
             .roulette
