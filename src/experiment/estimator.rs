@@ -41,6 +41,14 @@ pub trait Estimator<M: ?Sized>: Sync {
 
     /// Append the batch's estimates, run on the counting wrapper, to `out`.
     fn run_counted(&self, medium: &Counting<&M>, batch: &Batch, out: &mut Vec<f64>);
+
+    /// Whether the two passes make the same estimates from the same seed. They do unless the
+    /// medium batches its walk ([`Medium::VECTORISED_LOOKUP`], which the counting wrapper
+    /// turns off so that its counts are the lookups an estimator uses): then the passes draw
+    /// the same law from differently ordered numbers.
+    fn passes_agree(&self) -> bool {
+        true
+    }
 }
 
 impl<M, E> Estimator<M> for E
@@ -54,6 +62,10 @@ where
 
     fn run_counted(&self, medium: &Counting<&M>, batch: &Batch, out: &mut Vec<f64>) {
         fill(self, medium, batch, out);
+    }
+
+    fn passes_agree(&self) -> bool {
+        !M::VECTORISED_LOOKUP
     }
 }
 

@@ -62,7 +62,9 @@ struct MediumEntry<'a, M: ?Sized> {
 /// so slow drifts of a noisy machine (frequency, other processes) hit all estimators alike
 /// and their ratios stay stable. Each batch runs twice with the same seed: on the bare medium
 /// under a timer and on a [`Counting`] view for the lookups; the two runs make the same
-/// estimates (checked in debug builds). Seeds derive from (seed, estimator name, probe,
+/// estimates (checked in debug builds), except on media whose walk batches
+/// ([`Medium::VECTORISED_LOOKUP`](crate::Medium::VECTORISED_LOOKUP)), where they are two
+/// samples of the same law; the statistics come from the counted run. Seeds derive from (seed, estimator name, probe,
 /// batch), so adding, removing or reordering estimators changes no other estimator's numbers,
 /// and any thread count gives the same report (batch results merge in batch order); only
 /// the nanoseconds vary. Nanoseconds per estimate are the median over batches (robust to a
@@ -304,7 +306,7 @@ impl<'a, M: Sync + ?Sized> Experiment<'a, M> {
                 entry.estimator.run_counted(counting, &batch, counted);
                 tally.counts = counting.take();
                 debug_assert!(
-                    !self.settings.timing || timed == counted,
+                    !self.settings.timing || !entry.estimator.passes_agree() || timed == counted,
                     "estimator {} is not reproducible from its seed",
                     entry.name
                 );
