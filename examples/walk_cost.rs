@@ -53,16 +53,32 @@ fn workload<M: Medium>(which: &str, n: usize, m: &M, rays: &[Ray], points: &[Vec
         }
         return sum;
     }
-    for i in 0..n {
-        let ray = &rays[i % rays.len()];
-        sum += match which {
-            "ratio" => RatioTracking::default().transmittance(m, ray, 4.0, &mut rng),
-            "ratio-no-roulette" => {
-                RatioTracking::without_roulette().transmittance(m, ray, 4.0, &mut rng)
-            }
-            "delta" => DeltaTracking.transmittance(m, ray, 4.0, &mut rng),
-            other => panic!("unknown estimator {other}"),
-        };
+    match which {
+        "ratio" => estimates(&RatioTracking::default(), n, m, rays, &mut rng),
+        "ratio-no-roulette" => estimates(&RatioTracking::without_roulette(), n, m, rays, &mut rng),
+        "delta" => estimates(&DeltaTracking, n, m, rays, &mut rng),
+        other => panic!("unknown estimator {other}"),
+    }
+}
+
+/// `n` estimates cycling over `rays` (the estimator chosen once, outside the loop, and no
+/// division per estimate: the harness adds as little as it can to what is measured).
+#[inline(always)]
+fn estimates<M: Medium, E: TransmittanceEstimator<M>>(
+    estimator: &E,
+    n: usize,
+    m: &M,
+    rays: &[Ray],
+    rng: &mut rand_pcg::Pcg64Mcg,
+) -> f32 {
+    let mut sum = 0.0;
+    let mut ray = 0;
+    for _ in 0..n {
+        sum += estimator.transmittance(m, &rays[ray], 4.0, rng);
+        ray += 1;
+        if ray == rays.len() {
+            ray = 0;
+        }
     }
     sum
 }
