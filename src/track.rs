@@ -26,6 +26,7 @@ use crate::medium::{Coefficients, Coefficients4, LANES, MajorantSegment, Medium,
 use crate::random::exponential_and_uniform;
 use glam::{Vec3, Vec4};
 use rand::Rng;
+use std::ops::ControlFlow;
 
 /// What a visitor makes of a piece before the walk enters it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -171,54 +172,80 @@ where
     V: TrackVisitor,
 {
     debug_assert!(t_max >= 0.0, "t_max must be >= 0, got {t_max}");
+    // A medium that knows its pieces along the ray are one (a global majorant) hands it over
+    // without an iterator.
+    if let Some(single) = medium.single_majorant(ray, 0.0, t_max) {
+        return match single.map(|segment| walk_segment(medium, ray, &segment, rng, visitor)) {
+            Some(ControlFlow::Break(end)) => end,
+            _ => WalkEnd::Escaped,
+        };
+    }
     for segment in medium.majorants(ray, 0.0, t_max) {
-        let (action, end) = match visitor.enter(&segment) {
-            SegmentAction::SampleUntil { rate, t_end } => (
-                SegmentAction::Sample { rate },
-                Some(t_end.min(segment.t_max).max(segment.t_min)),
-            ),
-            action => (action, None),
-        };
-        let rate = match action {
-            SegmentAction::Sample { rate } if rate > 0.0 && rate < f32::INFINITY => rate,
-            SegmentAction::Sample { rate } if rate > 0.0 => {
-                // An infinite (or NaN) majorant cannot be sampled: a broken medium. End the
-                // walk rather than loop; debug builds say so.
-                debug_assert!(false, "majorant piece with non-finite rate {rate}");
-                return WalkEnd::Stopped { t: segment.t_min };
-            }
-            SegmentAction::Sample { .. }
-            | SegmentAction::SampleUntil { .. }
-            | SegmentAction::Skip => match end {
-                Some(t) => return WalkEnd::Stopped { t },
-                None => continue,
-            },
-            SegmentAction::Stop => return WalkEnd::Stopped { t: segment.t_min },
-        };
-        let inv_rate = rate.recip();
-        let t_end = end.unwrap_or(segment.t_max);
-        let piece = Piece {
-            segment: &segment,
-            rate,
-            inv_rate,
-            t_end,
-        };
-        // Batches pay on pieces with several collisions to come; a majorant grid's small
-        // cells (a fraction of a collision each, on average) go one collision at a time.
-        let expected = (t_end - segment.t_min) * rate;
-        let stopped = if M::VECTORISED_LOOKUP && expected >= SPARSE_PIECE {
-            walk_piece_in_batches(medium, ray, piece, rng, visitor)
-        } else {
-            walk_piece(medium, ray, piece, rng, visitor)
-        };
-        if let Some(t) = stopped {
-            return WalkEnd::Stopped { t };
-        }
-        if let Some(t) = end {
-            return WalkEnd::Stopped { t };
+        if let ControlFlow::Break(end) = walk_segment(medium, ray, &segment, rng, visitor) {
+            return end;
         }
     }
     WalkEnd::Escaped
+}
+
+/// One majorant piece of the walk: the visitor's decision for it, then its tentative
+/// collisions. `Break` with the walk's end if the walk ends on this piece.
+#[inline(always)]
+fn walk_segment<M, R, V>(
+    medium: &M,
+    ray: &Ray,
+    segment: &MajorantSegment,
+    rng: &mut R,
+    visitor: &mut V,
+) -> ControlFlow<WalkEnd>
+where
+    M: Medium + ?Sized,
+    R: Rng + ?Sized,
+    V: TrackVisitor,
+{
+    let (action, end) = match visitor.enter(segment) {
+        SegmentAction::SampleUntil { rate, t_end } => (
+            SegmentAction::Sample { rate },
+            Some(t_end.min(segment.t_max).max(segment.t_min)),
+        ),
+        action => (action, None),
+    };
+    let rate = match action {
+        SegmentAction::Sample { rate } if rate > 0.0 && rate < f32::INFINITY => rate,
+        SegmentAction::Sample { rate } if rate > 0.0 => {
+            // An infinite (or NaN) majorant cannot be sampled: a broken medium. End the
+            // walk rather than loop; debug builds say so.
+            debug_assert!(false, "majorant piece with non-finite rate {rate}");
+            return ControlFlow::Break(WalkEnd::Stopped { t: segment.t_min });
+        }
+        SegmentAction::Sample { .. } | SegmentAction::SampleUntil { .. } | SegmentAction::Skip => {
+            match end {
+                Some(t) => return ControlFlow::Break(WalkEnd::Stopped { t }),
+                None => return ControlFlow::Continue(()),
+            }
+        }
+        SegmentAction::Stop => return ControlFlow::Break(WalkEnd::Stopped { t: segment.t_min }),
+    };
+    let inv_rate = rate.recip();
+    let t_end = end.unwrap_or(segment.t_max);
+    let piece = Piece {
+        segment,
+        rate,
+        inv_rate,
+        t_end,
+    };
+    // Batches pay on pieces with several collisions to come; a majorant grid's small
+    // cells (a fraction of a collision each, on average) go one collision at a time.
+    let expected = (t_end - segment.t_min) * rate;
+    let stopped = if M::VECTORISED_LOOKUP && expected >= SPARSE_PIECE {
+        walk_piece_in_batches(medium, ray, piece, rng, visitor)
+    } else {
+        walk_piece(medium, ray, piece, rng, visitor)
+    };
+    match stopped.or(end) {
+        Some(t) => ControlFlow::Break(WalkEnd::Stopped { t }),
+        None => ControlFlow::Continue(()),
+    }
 }
 
 /// The piece being walked: tentative collisions of rate `rate` (`inv_rate = 1 / rate`) from

@@ -4,7 +4,7 @@ use super::majorant_grid::{GridMajorants, MajorantGrid, MajorantGridError};
 mod lanes;
 
 use super::lanes::scalar_x4;
-use super::{Coefficients, Coefficients4, DensityScale, Medium, Points4};
+use super::{Coefficients, Coefficients4, DensityScale, MajorantSegment, Medium, Points4};
 use crate::{Aabb, Ray};
 use glam::{UVec3, Vec3, Vec3A};
 use std::fmt;
@@ -459,5 +459,16 @@ impl Medium for Grid {
     #[inline(always)]
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
         self.majorants.along(ray, t_min, t_max)
+    }
+
+    /// The one piece of a one-cell majorant grid (a global majorant).
+    #[inline(always)]
+    fn single_majorant(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Option<MajorantSegment>> {
+        self.majorants.single(ray, t_min, t_max)
     }
 }

@@ -325,6 +325,25 @@ impl MajorantGrid {
         }
     }
 
+    /// For a one-cell grid, its piece along `ray` over `[t_min, t_max]` (or `None` where the
+    /// ray misses it or its majorant is zero), the same as [`MajorantGrid::along`] yields;
+    /// `None` for a grid of several cells.
+    #[inline(always)]
+    pub fn single(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Option<MajorantSegment>> {
+        let [bound] = self.cells[..] else {
+            return None;
+        };
+        let piece = self.bounds.clip(ray, t_min, t_max).and_then(|(t0, t1)| {
+            (t0 < t1 && bound.majorant > 0.0).then_some(MajorantSegment {
+                t_min: t0,
+                t_max: t1,
+                majorant: bound.majorant,
+                minorant: bound.minorant,
+            })
+        });
+        Some(piece)
+    }
+
     /// The DDA walk over the cells from the clipped start `t0` to `t1` (more than one cell).
     fn dda(&self, ray: &Ray, t0: f32, t1: f32) -> Dda<'_> {
         let mut walk = Dda {
@@ -593,6 +612,57 @@ mod tests {
             assert!(
                 compared > 1000,
                 "{resolution:?}: only {compared} rays meet the box"
+            );
+        }
+    }
+
+    /// `single` yields exactly what `along` yields on a one-cell grid (the walk uses either),
+    /// and declines on a grid of several cells.
+    #[test]
+    fn single_piece_equals_the_iterator_on_one_cell() {
+        let mut rng = rand_pcg::Pcg64Mcg::new(5);
+        let bounds = Aabb::new(Vec3::new(-1.0, 0.25, 2.0), Vec3::new(3.0, 1.0, 2.5)).unwrap();
+        let voxels: Vec<f32> = (0..64).map(|k| (k % 5) as f32).collect();
+        let grid = Grid::new(
+            [4, 4, 4],
+            voxels,
+            bounds,
+            DensityScale::new(0.5, 1.0).unwrap(),
+        )
+        .unwrap();
+        let one = MajorantGrid::new(&grid, [1, 1, 1]).unwrap();
+        let several = MajorantGrid::new(&grid, [2, 1, 1]).unwrap();
+        let vacuum = Grid::new(
+            [2, 1, 1],
+            vec![0.0; 2],
+            bounds,
+            DensityScale::new(0.0, 1.0).unwrap(),
+        )
+        .unwrap()
+        .with_majorant_resolution([1, 1, 1])
+        .unwrap();
+        let mut u = || uniform(&mut rng);
+        for i in 0..4000 {
+            let o = bounds.min() + (Vec3::new(u(), u(), u()) * 3.0 - 1.0) * bounds.extent();
+            let d = Vec3::new(u(), u(), u()) - 0.5;
+            let Ok(ray) = Ray::new(o, d) else { continue };
+            let (t_min, t_max) = if i % 3 == 0 {
+                (0.0, f32::INFINITY)
+            } else {
+                (u(), 4.0 * u())
+            };
+            let pieces: Vec<_> = one.along(&ray, t_min, t_max).collect();
+            assert_eq!(
+                one.single(&ray, t_min, t_max),
+                Some(pieces.first().copied())
+            );
+            assert!(pieces.len() <= 1);
+            assert_eq!(several.single(&ray, t_min, t_max), None);
+            let none: Vec<_> = vacuum.majorant_grid().along(&ray, t_min, t_max).collect();
+            assert!(none.is_empty());
+            assert_eq!(
+                vacuum.majorant_grid().single(&ray, t_min, t_max),
+                Some(None)
             );
         }
     }

@@ -76,6 +76,22 @@ pub trait Medium {
     /// Bounds of `mu_t` along `ray` over `[t_min, t_max]`, as ordered pieces that together
     /// cover every part of the segment where `mu_t` can be non-zero (gaps are vacuum).
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_>;
+
+    /// `Some(pieces)` when the medium knows that [`Medium::majorants`] yields at most one
+    /// piece along this ray (`pieces` is that piece, or `None` for none): the walk then skips
+    /// the iterator (a grid under one global majorant). It must agree with `majorants`
+    /// exactly; `None`, the default, is always correct, and is what a wrapper that changes
+    /// the majorants (or counts them) must return.
+    #[inline]
+    fn single_majorant(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Option<MajorantSegment>> {
+        let _ = (ray, t_min, t_max);
+        None
+    }
 }
 
 /// A medium whose optical thickness has a closed form along any ray, with its inverse.
@@ -114,6 +130,16 @@ impl<M: Medium + ?Sized> Medium for &M {
     #[inline]
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
         (**self).majorants(ray, t_min, t_max)
+    }
+
+    #[inline]
+    fn single_majorant(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Option<MajorantSegment>> {
+        (**self).single_majorant(ray, t_min, t_max)
     }
 }
 
