@@ -226,21 +226,19 @@ where
         }
         SegmentAction::Stop => return ControlFlow::Break(WalkEnd::Stopped { t: segment.t_min }),
     };
-    let inv_rate = rate.recip();
     let t_end = end.unwrap_or(segment.t_max);
     let piece = Piece {
         segment,
         rate,
-        inv_rate,
         t_end,
     };
     // Batches pay on pieces with several collisions to come; a majorant grid's small
     // cells (a fraction of a collision each, on average) go one collision at a time.
     let expected = (t_end - segment.t_min) * rate;
     let stopped = if M::VECTORISED_LOOKUP && expected >= SPARSE_PIECE {
-        walk_piece_in_batches(medium, ray, piece, rng, visitor)
+        piece.walk_in_batches(medium, ray, rng, visitor)
     } else {
-        walk_piece(medium, ray, piece, rng, visitor)
+        piece.walk_singly(medium, ray, rng, visitor)
     };
     match stopped.or(end) {
         Some(t) => ControlFlow::Break(WalkEnd::Stopped { t }),
@@ -248,152 +246,156 @@ where
     }
 }
 
-/// The piece being walked: tentative collisions of rate `rate` (`inv_rate = 1 / rate`) from
+/// Below this expected number of tentative collisions on a piece (`rate` times its length),
+/// the walk takes them one at a time even on media with [`Medium::VECTORISED_LOOKUP`].
+const SPARSE_PIECE: f32 = 2.0;
+
+/// The piece being walked: tentative collisions of rate `rate` (finite, `> 0`) from
 /// `segment.t_min` to `t_end`.
 #[derive(Clone, Copy)]
 struct Piece<'s> {
     segment: &'s MajorantSegment,
     rate: f32,
-    inv_rate: f32,
     t_end: f32,
 }
 
-/// One piece, one tentative collision at a time: each free path is drawn one step ahead,
-/// before the lookup it leads to, so that the generator and the lookup overlap in the
-/// processor (one draw is left unused when the visitor stops). `Some(t)` if the visitor
-/// stopped the walk at `t`.
-#[inline(always)]
-fn walk_piece<M, R, V>(
-    medium: &M,
-    ray: &Ray,
-    piece: Piece<'_>,
-    rng: &mut R,
-    visitor: &mut V,
-) -> Option<f32>
-where
-    M: Medium + ?Sized,
-    R: Rng + ?Sized,
-    V: TrackVisitor,
-{
-    let Piece {
-        segment,
-        rate,
-        inv_rate,
-        t_end,
-    } = piece;
-    let mut t = segment.t_min;
-    let (mut free_path, mut next_u) = exponential_and_uniform(rng);
-    loop {
-        t += free_path * inv_rate;
-        if t >= t_end {
-            return None;
-        }
-        let u = next_u;
-        (free_path, next_u) = exponential_and_uniform(rng);
-        let point = ray.at(t);
-        let coefficients = medium.coefficients(point);
-        crate::checks::check_majorant(coefficients.mu_t(), segment);
-        let collision = TentativeCollision {
-            t,
-            point,
-            coefficients,
+impl Piece<'_> {
+    /// One piece, one tentative collision at a time: each free path is drawn one step ahead,
+    /// before the lookup it leads to, so that the generator and the lookup overlap in the
+    /// processor (one draw is left unused when the visitor stops). `Some(t)` if the visitor
+    /// stopped the walk at `t`.
+    #[inline(always)]
+    fn walk_singly<M, R, V>(
+        self,
+        medium: &M,
+        ray: &Ray,
+        rng: &mut R,
+        visitor: &mut V,
+    ) -> Option<f32>
+    where
+        M: Medium + ?Sized,
+        R: Rng + ?Sized,
+        V: TrackVisitor,
+    {
+        let Piece {
             segment,
             rate,
-            u,
-        };
-        if visitor.collide(&collision, rng) == Step::Stop {
-            return Some(t);
+            t_end,
+        } = self;
+        let inv_rate = rate.recip();
+        let mut t = segment.t_min;
+        let (mut free_path, mut next_u) = exponential_and_uniform(rng);
+        loop {
+            t += free_path * inv_rate;
+            if t >= t_end {
+                return None;
+            }
+            let u = next_u;
+            (free_path, next_u) = exponential_and_uniform(rng);
+            let point = ray.at(t);
+            let coefficients = medium.coefficients(point);
+            crate::checks::check_majorant(coefficients.mu_t(), segment);
+            let collision = TentativeCollision {
+                t,
+                point,
+                coefficients,
+                segment,
+                rate,
+                u,
+            };
+            if visitor.collide(&collision, rng) == Step::Stop {
+                return Some(t);
+            }
         }
     }
-}
 
-/// Below this expected number of tentative collisions on a piece (`rate` times its length),
-/// the walk takes them one at a time even on media with [`Medium::VECTORISED_LOOKUP`].
-const SPARSE_PIECE: f32 = 2.0;
-
-/// One piece eight tentative collisions at a time, looked up as two batches of four on SIMD
-/// lanes ([`Medium::coefficients_x4`]) and decided batch by batch, in order
-/// ([`TrackVisitor::collide_batch`]); for media with [`Medium::VECTORISED_LOOKUP`]. `Some(t)` if the visitor stopped the walk at `t`.
-#[inline(always)]
-fn walk_piece_in_batches<M, R, V>(
-    medium: &M,
-    ray: &Ray,
-    piece: Piece<'_>,
-    rng: &mut R,
-    visitor: &mut V,
-) -> Option<f32>
-where
-    M: Medium + ?Sized,
-    R: Rng + ?Sized,
-    V: TrackVisitor,
-{
-    let Piece {
-        segment,
-        rate,
-        inv_rate,
-        t_end,
-    } = piece;
-    let mut t = segment.t_min;
-    loop {
-        // The next tentative collision; a piece it passes the end of is done (one draw,
-        // as a walk of single collisions would make: sparse pieces cost no more).
-        let (free_path, u0) = exponential_and_uniform(rng);
-        let t0 = t + free_path * inv_rate;
-        if t0 >= t_end {
-            return None;
-        }
-        // Seven more, drawn whether or not they fall in the piece (the unused ones are
-        // discarded, as the exponential is memoryless): two batches of four, looked up back
-        // to back so that their memory reads overlap (measured: 5 to 10% faster per
-        // collision than one batch at a time, and faster than four batches).
-        let mut ts = [t0; 2 * LANES];
-        let mut us = [u0; 2 * LANES];
-        for k in 1..2 * LANES {
-            let (x, u) = exponential_and_uniform(rng);
-            ts[k] = ts[k - 1] + x * inv_rate;
-            us[k] = u;
-        }
-        t = ts[2 * LANES - 1];
-        let lanes = ts.iter().filter(|&&tk| tk < t_end).count();
-        let points_a = Points4::along(ray.origin(), ray.direction(), Vec4::from_slice(&ts[..4]));
-        let points_b = Points4::along(ray.origin(), ray.direction(), Vec4::from_slice(&ts[4..]));
-        let lanes_a = lanes.min(LANES);
-        let lanes_b = lanes - lanes_a;
-        let looked_up_a = medium.coefficients_x4(&points_a, lanes_a);
-        let looked_up_b = if lanes_b > 0 {
-            medium.coefficients_x4(&points_b, lanes_b)
-        } else {
-            Coefficients4::default()
-        };
-        let batch_a = CollisionBatch {
-            t: [ts[0], ts[1], ts[2], ts[3]],
-            points: points_a,
-            coefficients: looked_up_a,
-            u: [us[0], us[1], us[2], us[3]],
-            lanes: lanes_a,
+    /// One piece eight tentative collisions at a time, looked up as two batches of four on SIMD
+    /// lanes ([`Medium::coefficients_x4`]) and decided batch by batch, in order
+    /// ([`TrackVisitor::collide_batch`]); for media with [`Medium::VECTORISED_LOOKUP`].
+    /// `Some(t)` if the visitor stopped the walk at `t`.
+    #[inline(always)]
+    fn walk_in_batches<M, R, V>(
+        self,
+        medium: &M,
+        ray: &Ray,
+        rng: &mut R,
+        visitor: &mut V,
+    ) -> Option<f32>
+    where
+        M: Medium + ?Sized,
+        R: Rng + ?Sized,
+        V: TrackVisitor,
+    {
+        let Piece {
             segment,
             rate,
-        };
-        if let Some(t) = decide(visitor, &batch_a, rng) {
-            return Some(t);
-        }
-        if lanes_b == 0 {
-            return None; // the piece ended in the first four
-        }
-        let batch_b = CollisionBatch {
-            t: [ts[4], ts[5], ts[6], ts[7]],
-            points: points_b,
-            coefficients: looked_up_b,
-            u: [us[4], us[5], us[6], us[7]],
-            lanes: lanes_b,
-            segment,
-            rate,
-        };
-        if let Some(t) = decide(visitor, &batch_b, rng) {
-            return Some(t);
-        }
-        if lanes < 2 * LANES {
-            return None;
+            t_end,
+        } = self;
+        let inv_rate = rate.recip();
+        let mut t = segment.t_min;
+        loop {
+            // The next tentative collision; a piece it passes the end of is done (one draw,
+            // as a walk of single collisions would make: sparse pieces cost no more).
+            let (free_path, u0) = exponential_and_uniform(rng);
+            let t0 = t + free_path * inv_rate;
+            if t0 >= t_end {
+                return None;
+            }
+            // Seven more, drawn whether or not they fall in the piece (the unused ones are
+            // discarded, as the exponential is memoryless): two batches of four, looked up back
+            // to back so that their memory reads overlap (measured: 5 to 10% faster per
+            // collision than one batch at a time, and faster than four batches).
+            let mut ts = [t0; 2 * LANES];
+            let mut us = [u0; 2 * LANES];
+            for k in 1..2 * LANES {
+                let (x, u) = exponential_and_uniform(rng);
+                ts[k] = ts[k - 1] + x * inv_rate;
+                us[k] = u;
+            }
+            t = ts[2 * LANES - 1];
+            let lanes = ts.iter().filter(|&&tk| tk < t_end).count();
+            let points_a =
+                Points4::along(ray.origin(), ray.direction(), Vec4::from_slice(&ts[..4]));
+            let points_b =
+                Points4::along(ray.origin(), ray.direction(), Vec4::from_slice(&ts[4..]));
+            let lanes_a = lanes.min(LANES);
+            let lanes_b = lanes - lanes_a;
+            let looked_up_a = medium.coefficients_x4(&points_a, lanes_a);
+            let looked_up_b = if lanes_b > 0 {
+                medium.coefficients_x4(&points_b, lanes_b)
+            } else {
+                Coefficients4::default()
+            };
+            let batch_a = CollisionBatch {
+                t: [ts[0], ts[1], ts[2], ts[3]],
+                points: points_a,
+                coefficients: looked_up_a,
+                u: [us[0], us[1], us[2], us[3]],
+                lanes: lanes_a,
+                segment,
+                rate,
+            };
+            if let Some(t) = decide(visitor, &batch_a, rng) {
+                return Some(t);
+            }
+            if lanes_b == 0 {
+                return None; // the piece ended in the first four
+            }
+            let batch_b = CollisionBatch {
+                t: [ts[4], ts[5], ts[6], ts[7]],
+                points: points_b,
+                coefficients: looked_up_b,
+                u: [us[4], us[5], us[6], us[7]],
+                lanes: lanes_b,
+                segment,
+                rate,
+            };
+            if let Some(t) = decide(visitor, &batch_b, rng) {
+                return Some(t);
+            }
+            if lanes < 2 * LANES {
+                return None;
+            }
         }
     }
 }

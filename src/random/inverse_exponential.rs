@@ -25,7 +25,7 @@ static TABLE: [(f64, f64); 1 << TABLE_BITS] = table();
 
 /// `ln(y)` for `y` in `[0.5, 2]` at compile time: `2 atanh(s)`, `s = (y - 1) / (y + 1)`,
 /// `|s| <= 1/3`, summed until the terms no longer change the sum.
-const fn ln_const(y: f64) -> f64 {
+pub(super) const fn ln_const(y: f64) -> f64 {
     let s = (y - 1.0) / (y + 1.0);
     let s2 = s * s;
     let mut power = s;

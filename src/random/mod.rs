@@ -24,4 +24,4 @@ mod ziggurat;
 
 pub use inverse_exponential::standard_exponential;
 
-pub use ziggurat::{exponential_and_uniform, exponential_ziggurat};
+pub use ziggurat::exponential_and_uniform;

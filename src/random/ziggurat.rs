@@ -25,6 +25,7 @@
 //! layers, for which the top layer closes at `x_N = 0` (a unit test checks every layer's area).
 //! Every operation, the wedge's `exp` included, is own IEEE arithmetic: no call into `libm`.
 
+use super::inverse_exponential::ln_const;
 use rand::Rng;
 
 /// Number of layers.
@@ -71,7 +72,7 @@ pub(super) const fn exp_neg(x: f64) -> f64 {
 }
 
 /// `ln(y)` for `0 < y <= 1` at compile time: `y = 2^-e m`, `m` in `[0.75, 1.5)`, and
-/// `ln m = 2 atanh(s)`, `s = (m - 1) / (m + 1)`, summed until the terms no longer change it.
+/// `ln m` by the inversion's series ([`ln_const`]).
 const fn ln(y: f64) -> f64 {
     let mut m = y;
     let mut e = 0.0;
@@ -79,21 +80,7 @@ const fn ln(y: f64) -> f64 {
         m *= 2.0;
         e += 1.0;
     }
-    let s = (m - 1.0) / (m + 1.0);
-    let s2 = s * s;
-    let mut power = s;
-    let mut sum = 0.0;
-    let mut n = 1.0;
-    while n < 200.0 {
-        let next = sum + power / n;
-        if next == sum {
-            break;
-        }
-        sum = next;
-        power *= s2;
-        n += 2.0;
-    }
-    2.0 * sum - e * std::f64::consts::LN_2
+    ln_const(m) - e * std::f64::consts::LN_2
 }
 
 /// The edges `x_0 ..= x_N` of the layers.
@@ -162,13 +149,6 @@ pub fn exponential_and_uniform<R: Rng + ?Sized>(rng: &mut R) -> (f32, f32) {
         return (j as f32 * TABLES.width_f32[i], u);
     }
     slow_path(rng, bits)
-}
-
-/// A standard exponential variate by the ziggurat method: the first half of
-/// [`exponential_and_uniform`].
-#[inline]
-pub fn exponential_ziggurat<R: Rng + ?Sized>(rng: &mut R) -> f32 {
-    exponential_and_uniform(rng).0
 }
 
 /// One generator word as (layer `i`, magnitude `j`, uniform `u`): bits 0 to 7, 40 to 63, and
