@@ -4,7 +4,7 @@ use super::{
     Channels, ChromaticCoefficients, ChromaticMedium, ChromaticOpticalDepth, ChromaticSegment,
 };
 use crate::Ray;
-use crate::medium::Points4;
+use crate::medium::{Coarseness, Points4};
 use glam::Vec3;
 use std::fmt;
 
@@ -104,6 +104,29 @@ impl<C: Channels, M: ChromaticMedium<C>, F: Fn(Vec3) -> C> ChromaticMedium<C>
         t_max: f32,
     ) -> Option<Option<ChromaticSegment<C>>> {
         self.medium.single_majorant(ray, t_min, t_max)
+    }
+
+    #[inline(always)]
+    fn majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Self::Majorants<'_> {
+        self.medium.majorants_with(ray, t_min, t_max, coarseness)
+    }
+
+    #[inline(always)]
+    fn single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<ChromaticSegment<C>>> {
+        self.medium
+            .single_majorant_with(ray, t_min, t_max, coarseness)
     }
 }
 

@@ -2,7 +2,7 @@
 
 use super::{Channels, ChromaticLanes, ScaledDensities};
 use crate::Ray;
-use crate::medium::{Coefficients, MajorantSegment, Medium, OpticalDepth, Points4};
+use crate::medium::{Coarseness, Coefficients, MajorantSegment, Medium, OpticalDepth, Points4};
 use glam::Vec3;
 use std::fmt;
 
@@ -186,6 +186,37 @@ pub trait ChromaticMedium<C: Channels> {
         let _ = (ray, t_min, t_max);
         None
     }
+
+    /// [`ChromaticMedium::majorants`] at a [`Coarseness`] (the chromatic
+    /// [`Medium::majorants_with`]): pieces that may be coarser than the finest the medium has,
+    /// still bounding every channel. The default ignores the coarseness, which is always
+    /// correct; media over a majorant grid with a pyramid forward it.
+    #[inline]
+    fn majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Self::Majorants<'_> {
+        let _ = coarseness;
+        self.majorants(ray, t_min, t_max)
+    }
+
+    /// [`ChromaticMedium::single_majorant`] at a [`Coarseness`], agreeing exactly with
+    /// [`ChromaticMedium::majorants_with`]; the default is
+    /// [`ChromaticMedium::single_majorant`].
+    #[inline]
+    fn single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<ChromaticSegment<C>>> {
+        let _ = coarseness;
+        self.single_majorant(ray, t_min, t_max)
+    }
 }
 
 /// The first `lanes` of four points looked up one by one (the lane-major layout for media
@@ -254,6 +285,28 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticMedium<C> for &M {
         t_max: f32,
     ) -> Option<Option<ChromaticSegment<C>>> {
         (**self).single_majorant(ray, t_min, t_max)
+    }
+
+    #[inline(always)]
+    fn majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Self::Majorants<'_> {
+        (**self).majorants_with(ray, t_min, t_max, coarseness)
+    }
+
+    #[inline(always)]
+    fn single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<ChromaticSegment<C>>> {
+        (**self).single_majorant_with(ray, t_min, t_max, coarseness)
     }
 }
 
@@ -537,6 +590,35 @@ impl<M: Medium, C: Channels> ChromaticMedium<C> for Tinted<M, C> {
             .single_majorant(ray, t_min, t_max)
             .map(|s| s.map(|s| self.segment(s)))
     }
+
+    /// The grey medium's pieces at `coarseness` ([`Medium::majorants_with`]: a grid's
+    /// pyramid), scaled per channel.
+    #[inline(always)]
+    fn majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Self::Majorants<'_> {
+        TintedMajorants {
+            inner: self.medium.majorants_with(ray, t_min, t_max, coarseness),
+            scale: &self.scale,
+        }
+    }
+
+    #[inline(always)]
+    fn single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<ChromaticSegment<C>>> {
+        self.medium
+            .single_majorant_with(ray, t_min, t_max, coarseness)
+            .map(|s| s.map(|s| self.segment(s)))
+    }
 }
 
 impl<M: OpticalDepth, C: Channels> ChromaticOpticalDepth<C> for Tinted<M, C> {
@@ -644,6 +726,48 @@ impl<C: Channels, M: ChromaticMedium<C>> Medium for ChannelView<M, C> {
             inner: self.medium.majorants(ray, t_min, t_max),
             channel: self.channel,
         }
+    }
+
+    /// The chromatic medium's single piece, if it knows it has one, in this channel.
+    #[inline(always)]
+    fn single_majorant(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Option<MajorantSegment>> {
+        self.medium
+            .single_majorant(ray, t_min, t_max)
+            .map(|s| s.map(|s| s.channel(self.channel)))
+    }
+
+    /// The chromatic medium's pieces at `coarseness` ([`ChromaticMedium::majorants_with`]),
+    /// in this channel: the grey view of a tinted grid with a pyramid walks the pyramid.
+    #[inline(always)]
+    fn majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Self::Majorants<'_> {
+        ChannelMajorants {
+            inner: self.medium.majorants_with(ray, t_min, t_max, coarseness),
+            channel: self.channel,
+        }
+    }
+
+    #[inline(always)]
+    fn single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<MajorantSegment>> {
+        self.medium
+            .single_majorant_with(ray, t_min, t_max, coarseness)
+            .map(|s| s.map(|s| s.channel(self.channel)))
     }
 }
 

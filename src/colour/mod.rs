@@ -71,6 +71,7 @@ mod lanes;
 mod medium;
 mod next_flight;
 mod path;
+mod power_series;
 mod rgb_grid;
 mod transmittance;
 mod walk;
@@ -89,6 +90,7 @@ pub use medium::{
 };
 pub use next_flight::ChromaticNextFlightRatioTracking;
 pub use path::ChromaticPathTracer;
+pub use power_series::ChromaticPowerSeriesCmf;
 pub use rgb_grid::{RgbGrid, RgbGridMajorants};
 pub use transmittance::{
     ChromaticRatioTracking, ChromaticResidualRatioTracking, ChromaticTransmittance,

@@ -4,7 +4,7 @@ use super::{
     ChromaticCoefficients, ChromaticError, ChromaticMedium, ChromaticScale, ChromaticSegment, Rgb,
 };
 use crate::medium::{
-    DensityScale, Grid, GridMajorants, MajorantSegment, Medium, Points4, VolError, read_vol_data,
+    Coarseness, DensityScale, Grid, GridMajorants, MajorantSegment, Medium, Points4, VolError, read_vol_data,
 };
 use crate::{Aabb, Ray};
 use glam::Vec3;
@@ -171,6 +171,34 @@ impl ChromaticMedium<Rgb> for RgbGrid {
     ) -> Option<Option<ChromaticSegment<Rgb>>> {
         self.envelope
             .single_majorant(ray, t_min, t_max)
+            .map(|s| s.map(|s| self.segment(s)))
+    }
+
+    /// The envelope's pieces at `coarseness` (its majorant grid's pyramid, when it has one).
+    #[inline(always)]
+    fn majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Self::Majorants<'_> {
+        RgbGridMajorants {
+            inner: self.envelope.majorants_with(ray, t_min, t_max, coarseness),
+            grid: self,
+        }
+    }
+
+    #[inline(always)]
+    fn single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<ChromaticSegment<Rgb>>> {
+        self.envelope
+            .single_majorant_with(ray, t_min, t_max, coarseness)
             .map(|s| s.map(|s| self.segment(s)))
     }
 }

@@ -13,9 +13,74 @@
 //!
 //! This is not a second null-collision walk: nothing here draws free paths. It is a table
 //! built from one pass over [`Medium::majorants`], like the sums the walk's visitors keep.
+//!
+//! The table is generic over the piece ([`Piece`]): grey pieces ([`MajorantSegment`]) and
+//! chromatic ones ([`crate::colour::ChromaticSegment`]) share the collection, the re-basing,
+//! the two coordinates and the search of a point by its majorant depth, all at the piece's
+//! common rate `mu_bar = max_c mu_bar_c` (the grey piece's own majorant); only the closed
+//! form of constant pieces (`tau_const`, one per channel) and the lookups differ.
 
 use crate::Ray;
 use crate::medium::{Coarseness, MajorantSegment, Medium};
+use std::fmt::Debug;
+
+/// A piece the table can hold: its scalar view at the common rate, and the closed-form
+/// optical depth of a constant piece in the piece's own channels.
+pub(crate) trait Piece: Copy + Debug {
+    /// `tau_const` of constant pieces: one `f64` for grey pieces, one value per channel for
+    /// chromatic ones.
+    type Depth: Copy + Debug + Default;
+
+    /// The piece at the common rate: the majorant `max_c mu_bar_c`, and a minorant equal to
+    /// it exactly when every channel is constant (the walk's scalar piece).
+    fn scalar(&self) -> MajorantSegment;
+
+    /// `depth` plus the closed form of this constant (or vacuum) piece, `mu_c length` per
+    /// channel, with `0 * inf = 0` (vacuum forever) and `mu * inf = inf` (`T = 0`).
+    fn add_constant_depth(&self, depth: Self::Depth) -> Self::Depth;
+
+    /// `exp(-depth)` per channel, and whether every channel of it is `0`.
+    fn transmittance_of(depth: Self::Depth) -> (Self::Depth, bool);
+
+    /// A placeholder piece for the table's unused inline slots.
+    fn empty() -> Self;
+}
+
+impl Piece for MajorantSegment {
+    type Depth = f64;
+
+    #[inline(always)]
+    fn scalar(&self) -> MajorantSegment {
+        *self
+    }
+
+    #[inline]
+    fn add_constant_depth(&self, depth: f64) -> f64 {
+        // Exact, in f64: 0 * inf is 0 (vacuum forever), mu * inf is inf (T = 0).
+        let mu = self.minorant.max(0.0) as f64;
+        if mu > 0.0 {
+            depth + mu * self.length() as f64
+        } else {
+            depth
+        }
+    }
+
+    #[inline]
+    fn transmittance_of(depth: f64) -> (f64, bool) {
+        let t = (-depth).exp();
+        (t, t == 0.0)
+    }
+
+    #[inline(always)]
+    fn empty() -> Self {
+        MajorantSegment {
+            t_min: 0.0,
+            t_max: 0.0,
+            majorant: 0.0,
+            minorant: 0.0,
+        }
+    }
+}
 
 /// Whether estimators must look up on `segment`: it is neither constant (`minorant ==
 /// majorant`, closed form) nor vacuum (majorant `0`, or not a number).
@@ -26,8 +91,8 @@ pub(crate) fn is_varying(segment: &MajorantSegment) -> bool {
 
 /// One varying piece and where it starts in both coordinates.
 #[derive(Clone, Copy, Debug)]
-struct Entry {
-    segment: MajorantSegment,
+struct Entry<S> {
+    segment: S,
     /// `s` at the piece's start.
     s_start: f64,
     /// `d` at the piece's start.
@@ -42,24 +107,14 @@ pub(crate) const MAX_COMB: u32 = 1 << 20;
 /// allocation per estimate there).
 const INLINE: usize = 32;
 
-const EMPTY: Entry = Entry {
-    segment: MajorantSegment {
-        t_min: 0.0,
-        t_max: 0.0,
-        majorant: 0.0,
-        minorant: 0.0,
-    },
-    s_start: 0.0,
-    d_start: 0.0,
-};
-
-/// The varying pieces of a ray plus the closed-form optical depth of its constant pieces.
+/// The varying pieces of a ray plus the closed-form optical depth of its constant pieces
+/// (grey pieces by default; chromatic ones for the chromatic power series).
 #[derive(Clone, Debug)]
-pub(crate) struct Pieces {
-    inline: [Entry; INLINE],
-    heap: Vec<Entry>,
+pub(crate) struct Pieces<S: Piece = MajorantSegment> {
+    inline: [Entry<S>; INLINE],
+    heap: Vec<Entry<S>>,
     len: usize,
-    constant_optical_depth: f64,
+    constant_optical_depth: S::Depth,
     varying_length: f64,
     varying_majorant_depth: f64,
     /// A varying piece of infinite length: a broken medium contract, answered with `T = 0`
@@ -72,47 +127,42 @@ pub(crate) struct Pieces {
     far_entry: Option<f32>,
 }
 
-impl Pieces {
-    /// Collect the pieces of `ray` over `[0, t_max]`. Where the first piece lies too far
-    /// along the ray for its f32 points to be precise (the walk's test, [`crate::track`]:
-    /// more than `FAR` times its length away, or beyond `PRECISE_STEPS` mean free paths'
-    /// worth of ulps), the pieces are collected again on the ray re-based just before it,
-    /// and every lookup is made on that ray.
-    /// The pieces are the medium's at `coarseness` ([`Medium::majorants_with`]).
-    pub(crate) fn collect<M: Medium + ?Sized>(
-        medium: &M,
+impl<S: Piece> Pieces<S> {
+    /// Collect the pieces `pieces_of(ray, t_max)` yields over `[0, t_max]` of `ray`. Where
+    /// the first piece lies too far along the ray for its f32 points to be precise (the
+    /// walk's test, [`crate::track`]: more than `FAR` times its length away, or beyond
+    /// `PRECISE_STEPS` mean free paths' worth of ulps), the pieces are collected again on the
+    /// ray re-based just before it, and every lookup is made on that ray.
+    pub(crate) fn collect_from<I: Iterator<Item = S>>(
         ray: &Ray,
         t_max: f32,
-        coarseness: Coarseness,
+        pieces_of: impl Fn(&Ray, f32) -> I,
     ) -> Self {
-        let pieces = Self::collect_on(medium, ray, t_max, coarseness, true);
+        let pieces = Self::collect_on(ray, t_max, &pieces_of, true);
         let Some(t_entry) = pieces.far_entry else {
             return pieces;
         };
         let (t_local, t_max_local) = crate::track::rebase_at(t_entry, t_max);
-        Self::collect_on(
-            medium,
-            &ray.rebased(t_local),
-            t_max_local,
-            coarseness,
-            false,
-        )
+        Self::collect_on(&ray.rebased(t_local), t_max_local, &pieces_of, false)
     }
 
     /// The pieces on `ray` itself; with `check_far`, an empty table with `far_entry` set if
     /// the first piece is far enough to re-base.
-    fn collect_on<M: Medium + ?Sized>(
-        medium: &M,
+    fn collect_on<I: Iterator<Item = S>>(
         ray: &Ray,
         t_max: f32,
-        coarseness: Coarseness,
+        pieces_of: &impl Fn(&Ray, f32) -> I,
         check_far: bool,
     ) -> Self {
         let mut pieces = Pieces {
-            inline: [EMPTY; INLINE],
+            inline: [Entry {
+                segment: S::empty(),
+                s_start: 0.0,
+                d_start: 0.0,
+            }; INLINE],
             heap: Vec::new(),
             len: 0,
-            constant_optical_depth: 0.0,
+            constant_optical_depth: S::Depth::default(),
             varying_length: 0.0,
             varying_majorant_depth: 0.0,
             unbounded: false,
@@ -123,7 +173,8 @@ impl Pieces {
             return pieces; // an empty segment: no pieces, T = 1
         }
         let mut first = check_far;
-        for segment in medium.majorants_with(ray, 0.0, t_max, coarseness) {
+        for piece in pieces_of(ray, t_max) {
+            let segment = piece.scalar();
             if first {
                 first = false;
                 let t = segment.t_min;
@@ -134,11 +185,8 @@ impl Pieces {
             }
             let length = segment.length();
             if !is_varying(&segment) {
-                // Exact, in f64: 0 * inf is 0 (vacuum forever), mu * inf is inf (T = 0).
-                let mu = segment.minorant.max(0.0) as f64;
-                if mu > 0.0 {
-                    pieces.constant_optical_depth += mu * length as f64;
-                }
+                pieces.constant_optical_depth =
+                    piece.add_constant_depth(pieces.constant_optical_depth);
             } else if length.is_nan() || length <= 0.0 {
                 // An empty varying piece contributes nothing and costs nothing.
             } else if !length.is_finite() {
@@ -146,7 +194,7 @@ impl Pieces {
                 pieces.unbounded = true;
             } else {
                 pieces.push(Entry {
-                    segment,
+                    segment: piece,
                     s_start: pieces.varying_length,
                     d_start: pieces.varying_majorant_depth,
                 });
@@ -157,7 +205,7 @@ impl Pieces {
         pieces
     }
 
-    fn push(&mut self, entry: Entry) {
+    fn push(&mut self, entry: Entry<S>) {
         if self.len < INLINE {
             self.inline[self.len] = entry;
         } else {
@@ -169,7 +217,7 @@ impl Pieces {
         self.len += 1;
     }
 
-    fn entries(&self) -> &[Entry] {
+    fn entries(&self) -> &[Entry<S>] {
         if self.len <= INLINE {
             &self.inline[..self.len]
         } else {
@@ -177,43 +225,38 @@ impl Pieces {
         }
     }
 
-    /// `exp(-tau_const)`, the transmittance of the constant pieces, exactly.
-    pub(crate) fn constant_transmittance(&self) -> f64 {
-        (-self.constant_optical_depth).exp()
+    /// `exp(-tau_const)` per channel, the transmittance of the constant pieces, exactly.
+    pub(crate) fn constant_transmittance_of_pieces(&self) -> S::Depth {
+        S::transmittance_of(self.constant_optical_depth).0
     }
 
     /// The estimate when nothing needs looking up: no varying pieces (`T` of the constant
-    /// ones), an opaque constant piece (`0`), or a broken infinite varying piece (`0`).
-    pub(crate) fn closed_form(&self) -> Option<f32> {
-        let constant = self.constant_transmittance();
-        if self.unbounded || constant == 0.0 {
-            Some(0.0)
+    /// ones), an opaque constant piece in every channel (`0`), or a broken infinite varying
+    /// piece (`0`).
+    pub(crate) fn closed_form_of_pieces(&self) -> Option<S::Depth> {
+        let (constant, opaque) = S::transmittance_of(self.constant_optical_depth);
+        if self.unbounded || opaque {
+            Some(S::Depth::default())
         } else if self.len == 0 {
-            Some(constant as f32)
+            Some(constant)
         } else {
             None
         }
     }
 
-    /// The pieces of `ray` over `[0, t_max]` for an estimator that looks up about
-    /// `tau_bar` times (the power series), with the constant pieces' transmittance:
-    /// `Err(T)` where no lookup is needed or allowed (the closed form where every piece is
-    /// constant; opaque, `0`, beyond the walk's budget, as [`crate::track`] answers).
-    pub(crate) fn collect_for_series<M: Medium + ?Sized>(
-        medium: &M,
-        ray: &Ray,
-        t_max: f32,
-        coarseness: Coarseness,
-    ) -> Result<(Self, f64), f32> {
-        let pieces = Self::collect(medium, ray, t_max, coarseness);
-        if let Some(t) = pieces.closed_form() {
+    /// The table for an estimator that looks up about `tau_bar` times (the power series),
+    /// with the constant pieces' transmittance: `Err(T)` where no lookup is needed or allowed
+    /// (the closed form where every piece is constant; opaque, `0`, beyond the walk's
+    /// budget, as [`crate::track`] answers).
+    pub(crate) fn for_series(self) -> Result<(Self, S::Depth), S::Depth> {
+        if let Some(t) = self.closed_form_of_pieces() {
             return Err(t);
         }
-        if pieces.beyond_budget() {
-            return Err(0.0);
+        if self.beyond_budget() {
+            return Err(S::Depth::default());
         }
-        let constant = pieces.constant_transmittance();
-        Ok((pieces, constant))
+        let constant = self.constant_transmittance_of_pieces();
+        Ok((self, constant))
     }
 
     /// Whether the varying pieces' majorant optical depth exceeds the walk's budget,
@@ -234,6 +277,74 @@ impl Pieces {
         self.varying_majorant_depth
     }
 
+    /// The ray the pieces are on (the estimator's, or re-based next to a far medium).
+    pub(crate) fn ray(&self) -> &Ray {
+        &self.ray
+    }
+
+    /// The point whose majorant depth over the varying pieces is `d` (in `[0, tau_bar_v]`;
+    /// in this coordinate the tentative collisions of a null-collision walk are a Poisson
+    /// process of rate `1`): its piece, its distance `t` (clamped into the piece against
+    /// rounding) and the piece's common majorant `mu_bar`.
+    #[inline]
+    pub(crate) fn at_depth(&self, d: f64) -> (&S, f32, f64) {
+        debug_assert!(self.len > 0);
+        debug_assert!((0.0..=self.varying_majorant_depth).contains(&d));
+        let entries = self.entries();
+        // The last piece starting at or before d (the first starts at 0).
+        let i = entries.partition_point(|e| e.d_start <= d).max(1) - 1;
+        let e = &entries[i];
+        let segment = e.segment.scalar();
+        let majorant = segment.majorant as f64;
+        let t = segment.t_min as f64 + (d - e.d_start) / majorant;
+        (&e.segment, clamp_into(t, &segment), majorant)
+    }
+}
+
+/// `t` (f64) as an f32 distance inside `segment` (rounding may leave it just outside).
+#[inline(always)]
+fn clamp_into(t: f64, segment: &MajorantSegment) -> f32 {
+    (t as f32).clamp(segment.t_min, segment.t_max)
+}
+
+impl Pieces {
+    /// Collect the grey pieces of `ray` over `[0, t_max]` at `coarseness`
+    /// ([`Medium::majorants_with`]), re-based next to a far medium ([`Pieces::collect_from`]).
+    pub(crate) fn collect<M: Medium + ?Sized>(
+        medium: &M,
+        ray: &Ray,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Self {
+        Self::collect_from(ray, t_max, |ray, t_max| {
+            medium.majorants_with(ray, 0.0, t_max, coarseness)
+        })
+    }
+
+    /// `exp(-tau_const)`, the transmittance of the constant pieces, exactly.
+    pub(crate) fn constant_transmittance(&self) -> f64 {
+        self.constant_transmittance_of_pieces()
+    }
+
+    /// The estimate when nothing needs looking up ([`Pieces::closed_form_of_pieces`]).
+    pub(crate) fn closed_form(&self) -> Option<f32> {
+        self.closed_form_of_pieces().map(|t| t as f32)
+    }
+
+    /// The grey pieces of `ray` over `[0, t_max]` for an estimator that looks up about
+    /// `tau_bar` times (the power series), with the constant pieces' transmittance
+    /// ([`Pieces::for_series`]).
+    pub(crate) fn collect_for_series<M: Medium + ?Sized>(
+        medium: &M,
+        ray: &Ray,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Result<(Self, f64), f32> {
+        Self::collect(medium, ray, t_max, coarseness)
+            .for_series()
+            .map_err(|t| t as f32)
+    }
+
     /// `Int mu_c` over the varying pieces for a per-piece control `mu_c`.
     pub(crate) fn varying_depth_of(&self, mu_c: impl Fn(&MajorantSegment) -> f32) -> f64 {
         self.entries()
@@ -244,9 +355,8 @@ impl Pieces {
 
     /// One lookup of `mu_t` at distance `t` on `segment`'s piece.
     #[inline]
-    fn mu_t<M: Medium + ?Sized>(medium: &M, ray: &Ray, t: f64, segment: &MajorantSegment) -> f64 {
+    fn mu_t<M: Medium + ?Sized>(medium: &M, ray: &Ray, t: f32, segment: &MajorantSegment) -> f64 {
         // (`ray` is the pieces' own, possibly re-based, ray.)
-        let t = (t as f32).clamp(segment.t_min, segment.t_max);
         let mu_t = medium.coefficients(ray.at(t)).mu_t();
         crate::checks::check_majorant(mu_t, segment);
         mu_t as f64
@@ -276,7 +386,7 @@ impl Pieces {
                     break;
                 }
                 let t = e.segment.t_min as f64 + (s - e.s_start);
-                sum += Self::mu_t(medium, ray, t, &e.segment);
+                sum += Self::mu_t(medium, ray, clamp_into(t, &e.segment), &e.segment);
                 j += 1;
             }
         }
@@ -291,18 +401,10 @@ impl Pieces {
     }
 
     /// The null-collision factor `1 - mu_t(x) / mu_bar(x)` at the point whose majorant depth
-    /// over the varying pieces is `d` (in `[0, tau_bar_v]`): in this coordinate the tentative
-    /// collisions of a null-collision walk are a Poisson process of rate `1`. One lookup.
+    /// over the varying pieces is `d` (in `[0, tau_bar_v]`, [`Pieces::at_depth`]). One
+    /// lookup.
     pub(crate) fn null_factor_at<M: Medium + ?Sized>(&self, medium: &M, d: f64) -> f64 {
-        let ray = &self.ray;
-        debug_assert!(self.len > 0);
-        debug_assert!((0.0..=self.varying_majorant_depth).contains(&d));
-        let entries = self.entries();
-        // The last piece starting at or before d (the first starts at 0).
-        let i = entries.partition_point(|e| e.d_start <= d).max(1) - 1;
-        let e = &entries[i];
-        let majorant = e.segment.majorant as f64;
-        let t = e.segment.t_min as f64 + (d - e.d_start) / majorant;
-        1.0 - Self::mu_t(medium, ray, t, &e.segment) / majorant
+        let (segment, t, majorant) = self.at_depth(d);
+        1.0 - Self::mu_t(medium, &self.ray, t, segment) / majorant
     }
 }

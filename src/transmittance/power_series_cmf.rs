@@ -138,6 +138,90 @@ pub(crate) fn poisson_quantile(lambda: f64, level: f64) -> u64 {
     k as u64
 }
 
+/// The value of one term of a power series: one `f64` for grey media, one `f32` per channel
+/// for chromatic ones (every channel's product of null factors, from the same points).
+pub(crate) trait SeriesTerm: Copy {
+    /// Every channel `0`.
+    fn zero() -> Self;
+    /// Every channel `1`: the empty product.
+    fn one() -> Self;
+    /// The channel-wise product.
+    fn times(self, other: Self) -> Self;
+    /// `self + term w`, channel-wise.
+    fn plus_scaled(self, term: Self, w: f64) -> Self;
+    /// Whether every channel is `0` (every later term is then `0`).
+    fn is_zero(&self) -> bool;
+}
+
+impl SeriesTerm for f64 {
+    #[inline(always)]
+    fn zero() -> Self {
+        0.0
+    }
+
+    #[inline(always)]
+    fn one() -> Self {
+        1.0
+    }
+
+    #[inline(always)]
+    fn times(self, other: Self) -> Self {
+        self * other
+    }
+
+    #[inline(always)]
+    fn plus_scaled(self, term: Self, w: f64) -> Self {
+        self + term * w
+    }
+
+    #[inline(always)]
+    fn is_zero(&self) -> bool {
+        *self == 0.0
+    }
+}
+
+/// The CMF sum of the varying pieces: `Sum_{k <= N} P(k; lambda) prod_{j <= k} f_j` plus the
+/// roulette terms beyond `N` (see [`PowerSeriesCmf`]), with `N` the order of `level` and the
+/// null factors `f_j = null_factor(rng)` drawn one per term (every channel of a term from the
+/// same point). One `N`, one roulette and one point per term for all channels.
+#[inline]
+pub(crate) fn cmf_sum<P: SeriesTerm, R: Rng + ?Sized>(
+    lambda: f64,
+    level: f32,
+    rng: &mut R,
+    mut null_factor: impl FnMut(&mut R) -> P,
+) -> P {
+    let ln_lambda = lambda.ln();
+    let order = poisson_quantile(lambda, level as f64);
+    // Term k is `weight_k * product_k`: ln weight_k = ln P(k; lambda) - ln Q_k, and
+    // product_k the running product of null factors.
+    let mut ln_weight = -lambda;
+    let mut product = P::one();
+    let mut sum = P::zero().plus_scaled(P::one(), ln_weight.exp());
+    let mut k = 1u64;
+    loop {
+        // P(k) / P(k - 1) = lambda / k; past the order, divided by the probability of
+        // reaching k, min(1, lambda / k) (which then nearly cancels it).
+        ln_weight += ln_lambda - (k as f64).ln();
+        if k > order {
+            let q = lambda / k as f64;
+            if q < 1.0 {
+                if !chance::happens(q, rng) {
+                    break;
+                }
+                ln_weight -= chance::probability(q).ln();
+            }
+        }
+        product = product.times(null_factor(rng));
+        if product.is_zero() {
+            break;
+        }
+        sum = sum.plus_scaled(product, ln_weight.exp());
+        k += 1;
+    }
+    sum
+}
+
 impl<M: Medium + ?Sized> TransmittanceEstimator<M> for PowerSeriesCmf {
     fn transmittance<R: Rng + ?Sized>(
         &self,
@@ -153,34 +237,9 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for PowerSeriesCmf {
                 Err(t) => return t,
             };
         let lambda = pieces.varying_majorant_depth();
-        let ln_lambda = lambda.ln();
-        let order = poisson_quantile(lambda, self.level as f64);
-        // Term k is `weight_k * product_k`: ln weight_k = ln P(k; lambda) - ln Q_k, and
-        // product_k the running product of null factors.
-        let mut ln_weight = -lambda;
-        let mut product = 1.0f64;
-        let mut sum = ln_weight.exp();
-        let mut k = 1u64;
-        loop {
-            // P(k) / P(k - 1) = lambda / k; past the order, divided by the probability of
-            // reaching k, min(1, lambda / k) (which then nearly cancels it).
-            ln_weight += ln_lambda - (k as f64).ln();
-            if k > order {
-                let q = lambda / k as f64;
-                if q < 1.0 {
-                    if !chance::happens(q, rng) {
-                        break;
-                    }
-                    ln_weight -= chance::probability(q).ln();
-                }
-            }
-            product *= pieces.null_factor(medium, uniform(rng));
-            if product == 0.0 {
-                break;
-            }
-            sum += product * ln_weight.exp();
-            k += 1;
-        }
+        let sum = cmf_sum(lambda, self.level, rng, |rng| {
+            pieces.null_factor(medium, uniform(rng))
+        });
         (constant * sum) as f32
     }
 }
