@@ -1,7 +1,9 @@
 //! Speed against accuracy of the chromatic free-flight samplers (issue 10): variance per
 //! channel and per nanosecond of independent per-channel delta tracking, spectral tracking
 //! (maximum and history-aware average), hero sampling with spectral MIS and Mitsuba 3's
-//! single-channel `volpath` baseline, on media whose channels differ by 1x, 10x and 100x.
+//! single-channel `volpath` baseline, on media whose channels differ by 1x, 10x and 100x;
+//! and the transmittance of every channel by the chromatic power series (CMF) against
+//! independent grey series per channel and chromatic ratio / next-flight ratio tracking.
 //! Writes `docs/colour.md` and its SVG charts.
 //!
 //! ```text
@@ -27,9 +29,12 @@ use std::path::PathBuf;
 use std::time::Instant;
 use svg::{Chart, Scale, Series};
 use volumetrics::colour::{
-    ChannelView, ChromaticDistanceSampler, ChromaticFreeFlight, ChromaticMedium, ChromaticScale,
-    HeroSpectralMis, Rgb, SingleChannelTracking, SpectralProbabilities, SpectralTracking, Tinted,
+    ChannelView, ChromaticDistanceSampler, ChromaticFreeFlight, ChromaticMedium,
+    ChromaticNextFlightRatioTracking, ChromaticPowerSeriesCmf, ChromaticRatioTracking,
+    ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb, SingleChannelTracking,
+    SpectralProbabilities, SpectralTracking, Tinted,
 };
+use volumetrics::transmittance::{PowerSeriesCmf, TransmittanceEstimator};
 use volumetrics::distance::{DeltaFlight, DistanceSampler, FreeFlight};
 use volumetrics::medium::Homogeneous;
 use volumetrics::scenes::smooth_cloud;
@@ -118,6 +123,67 @@ fn measure<M: ChromaticMedium<Rgb>>(
             Cell {
                 mse: sq.map(|s| s / n as f64),
                 variance: [0, 1, 2].map(|c| stats[c].variance()),
+                max,
+                ns,
+            }
+        })
+        .collect()
+}
+
+const TRANSMITTANCE: [&str; 4] = [
+    "independent CMF (3 grey series over `ChannelView`)",
+    "chromatic CMF (`ChromaticPowerSeriesCmf`)",
+    "chromatic ratio tracking",
+    "chromatic next-flight ratio tracking",
+];
+
+/// One estimate of `T_c` per channel by transmittance estimator `which`.
+fn transmittance<M: ChromaticMedium<Rgb>>(
+    which: usize,
+    medium: &M,
+    ray: &Ray,
+    t_max: f32,
+    rng: &mut rand_pcg::Pcg64Mcg,
+) -> Rgb {
+    match which {
+        0 => Rgb::from_array([0, 1, 2].map(|c| {
+            let view = ChannelView::new(medium, c).expect("channel");
+            PowerSeriesCmf::default().transmittance(&view, ray, t_max, rng)
+        })),
+        1 => ChromaticPowerSeriesCmf::default().transmittance(medium, ray, t_max, rng),
+        2 => ChromaticRatioTracking.transmittance(medium, ray, t_max, rng),
+        _ => ChromaticNextFlightRatioTracking.transmittance(medium, ray, t_max, rng),
+    }
+}
+
+/// Per transmittance estimator: the variance per channel (against the exact `T_c`, as MSE)
+/// and ns per estimate.
+fn measure_transmittance<M: ChromaticMedium<Rgb>>(
+    medium: &M,
+    ray: &Ray,
+    t_max: f32,
+    exact: [f64; 3],
+    n: usize,
+) -> Vec<Cell> {
+    (0..TRANSMITTANCE.len())
+        .map(|which| {
+            let mut rng = rand_pcg::Pcg64Mcg::new(2000 + which as u128);
+            let mut sq = [0.0f64; 3];
+            let mut max = [0.0f64; 3];
+            let start = Instant::now();
+            for _ in 0..n {
+                let t = black_box(transmittance(which, medium, ray, t_max, &mut rng));
+                for c in 0..3 {
+                    let x = t[c] as f64;
+                    sq[c] += (x - exact[c]).powi(2);
+                    max[c] = max[c].max(x);
+                }
+            }
+            let ns = start.elapsed().as_nanos() as f64 / n as f64;
+            let mse = sq.map(|s| s / n as f64);
+            Cell {
+                mse,
+                variance: mse,
                 max,
                 ns,
             }
@@ -263,6 +329,51 @@ fn main() {
     }
     let _ = writeln!(
         out,
+        "## Transmittance of every channel from one walk: the power series\n\n\
+         `T_c` along the cloud's ray, channels `(1/r, 1/sqrt(r), 1)` times its `mu_t` as \
+         above; MSE against `exp(-tau_c)` (the variance: every estimator is unbiased). \
+         Independent CMF: the grey `PowerSeriesCmf` on each channel's `ChannelView`, under \
+         the channel's own majorant (three tables, three series); chromatic CMF: one table \
+         at the common rate `max_c mu_bar_c`, one order, one roulette and one set of points \
+         for all channels (`ChromaticPowerSeriesCmf`). `ratio` columns: the chromatic CMF's \
+         MSE over the independent CMF's, per channel.\n"
+    );
+    for &r in &ratios {
+        let factors = Rgb::new(1.0 / r, 1.0 / r.sqrt(), 1.0);
+        let scale = ChromaticScale::from_extinction_albedo(factors, Rgb::from_array(ALBEDO))
+            .expect("scale");
+        let medium = Tinted::new(&cloud, scale).expect("medium");
+        let tau = [0, 1, 2].map(|c| cloud_tau * factors[c] as f64);
+        let cells = measure_transmittance(&medium, &ray, t_max, tau.map(|t| (-t).exp()), n);
+        let _ = writeln!(
+            out,
+            "### r = {r}: `T = ({:.4}, {:.4}, {:.4})`\n\n\
+             | estimator | MSE (r, g, b) | ns | MSE sum x ns | largest estimate | MSE ratio vs independent CMF (r, g, b) |\n|---|---|---:|---:|---:|---|",
+            (-tau[0]).exp(),
+            (-tau[1]).exp(),
+            (-tau[2]).exp()
+        );
+        for (k, c) in cells.iter().enumerate() {
+            let ratio = [0, 1, 2].map(|i| c.variance[i] / cells[0].variance[i]);
+            let _ = writeln!(
+                out,
+                "| {} | {:.2e}, {:.2e}, {:.2e} | {:.0} | {:.3e} | {:.3} | {:.2}, {:.2}, {:.2} |",
+                TRANSMITTANCE[k],
+                c.mse[0],
+                c.mse[1],
+                c.mse[2],
+                c.ns,
+                c.mse.iter().sum::<f64>() * c.ns,
+                c.max.iter().fold(0.0f64, |a, b| a.max(*b)),
+                ratio[0],
+                ratio[1],
+                ratio[2]
+            );
+        }
+        out.push('\n');
+    }
+    let _ = writeln!(
+        out,
         "## Spectral MIS against independent tracking (Miller, Georgiev, Jarosz 2019)\n\n\
          | medium | MSE ratio, independent / hero MIS, per estimate | at equal time (`MSE x ns` ratio) |\n|---|---:|---:|"
     );
@@ -300,8 +411,14 @@ fn main() {
          `ChromaticResidualRatioTracking`), as their factors are per collision and every \
          channel can use the same tentative collisions, and so does next-flight ratio tracking \
          (`ChromaticNextFlightRatioTracking`: the next flight's escape probability at the \
-         common rate is one scalar for all channels); the power series (CMF) would extend the \
-         same way but is not provided yet. Delta tracking \
+         common rate is one scalar for all channels), and so does the power series CMF \
+         (`ChromaticPowerSeriesCmf`: the series of every channel is expanded about the common \
+         majorant depth `tau_bar`, so the Poisson order, the roulette and the points are \
+         shared and only the null factors are per channel; table above: the thin channels \
+         gain from the common rate's longer series at `r = 10`, and at `r = 100` the \
+         thinnest carries the shared roulette's variance floor `P(N; tau_bar)^2 Var R`). \
+         The cumulative power series would extend the same way but is not provided yet. \
+         Delta tracking \
          as a transmittance estimator does not: its outcome is one binary event decided by one \
          channel (its chromatic form is spectral tracking's escape weight). Decomposition \
          tracking does not: its control collision is an analytic distance per channel, which \

@@ -3,6 +3,8 @@
 //! a tinted grid (bit for bit, the f32 lookups under the f32 majorants), channel views agree
 //! with the chromatic lookups, ratio and residual ratio estimates lie in `[0, 1]`, hero +
 //! spectral MIS weights in `[0, N]`, spectral tracking weights are finite and non-negative,
+//! power-series CMF estimates are finite and non-negative (their upper range, with the
+//! roulette terms counted, is tested in `tests/colour_power_series.rs`),
 //! with channels from exactly zero to 10^4 apart; invalid scales are errors, never panics.
 
 // Per-channel index loops read as the per-channel formulas do.
@@ -15,7 +17,8 @@ use properties_support::config;
 use proptest::prelude::*;
 use rand_pcg::Pcg64Mcg;
 use volumetrics::colour::{
-    ChannelView, ChromaticDistanceSampler, ChromaticError, ChromaticMedium, ChromaticRatioTracking,
+    ChannelView, ChromaticDistanceSampler, ChromaticError, ChromaticMedium, ChromaticPowerSeriesCmf,
+    ChromaticRatioTracking,
     ChromaticResidualRatioTracking, ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb,
     RgbGrid, SpectralProbabilities, SpectralTracking, Spectrum4, Tinted,
 };
@@ -113,6 +116,8 @@ proptest! {
             if homogeneous {
                 let m = Tinted::new(Homogeneous::bounded(0.0, 1.0, Aabb::UNIT).unwrap(), scale).unwrap();
                 let t: Rgb = ChromaticRatioTracking.transmittance(&m, &r, t_max, &mut rng);
+                let p: Rgb = ChromaticPowerSeriesCmf::default().transmittance(&m, &r, t_max, &mut rng);
+                prop_assert!(p.is_finite() && p.min_element() >= 0.0, "cmf {p}");
                 let q: Rgb = ChromaticResidualRatioTracking.transmittance(&m, &r, t_max, &mut rng);
                 prop_assert!(q.min_element() >= 0.0 && q.max_element() <= 1.0);
                 let hero = HeroSpectralMis.sample(&m, &r, t_max, &mut rng).weight();
@@ -122,6 +127,8 @@ proptest! {
             } else {
                 let m = Tinted::with_max_density(grid(seed), scale, 97.0 * 0.07).unwrap();
                 let t: Rgb = ChromaticRatioTracking.transmittance(&m, &r, t_max, &mut rng);
+                let p: Rgb = ChromaticPowerSeriesCmf::default().transmittance(&m, &r, t_max, &mut rng);
+                prop_assert!(p.is_finite() && p.min_element() >= 0.0, "cmf {p}");
                 let q: Rgb = ChromaticResidualRatioTracking.transmittance(&m, &r, t_max, &mut rng);
                 prop_assert!(q.min_element() >= 0.0 && q.max_element() <= 1.0);
                 let hero = HeroSpectralMis.sample(&m, &r, t_max, &mut rng).weight();
@@ -154,6 +161,8 @@ proptest! {
         let mut rng = Pcg64Mcg::new(seed as u128);
         let t: Rgb = ChromaticRatioTracking.transmittance(&grid, &r, t_max, &mut rng);
         prop_assert!(t.min_element() >= 0.0 && t.max_element() <= 1.0, "{t}");
+        let p: Rgb = ChromaticPowerSeriesCmf::default().transmittance(&grid, &r, t_max, &mut rng);
+        prop_assert!(p.is_finite() && p.min_element() >= 0.0, "cmf {p}");
     }
 
     #[test]

@@ -19,7 +19,8 @@
 //! | one channel as a grey [`crate::Medium`] (every grey estimator on it) | [`ChannelView`] |
 //! | four lookups of a batch: a lane's coefficients, or one channel's `mu_t` on four lanes | [`ChromaticLanes`] (lane-major arrays; [`ScaledDensities`], channel-major, for [`Tinted`]) |
 //! | the walk | [`walk_chromatic`], [`ChromaticVisitor`] |
-//! | `T_c` of every channel | [`ChromaticRatioTracking`], [`ChromaticResidualRatioTracking`], [`ChromaticNextFlightRatioTracking`] |
+//! | `T_c` of every channel | [`ChromaticRatioTracking`], [`ChromaticResidualRatioTracking`], [`ChromaticNextFlightRatioTracking`], [`ChromaticPowerSeriesCmf`] (one table of pieces, not a walk) |
+| per-channel bounds at a coarseness (a grid's pyramid) | [`ChromaticMedium::majorants_with`], forwarded by [`Tinted`], [`RgbGrid`], [`ChromaticEmissive`] and [`ChannelView`] |
 //! | a whole path: flights, NEE, phase sampling, roulette, per-channel throughput | [`ChromaticPathTracer`] |
 //! | one distance, per-channel weights | [`SpectralTracking`] (max, history-aware average), [`HeroSpectralMis`], [`SingleChannelTracking`] (Mitsuba 3 `volpath` baseline) |
 //!
@@ -58,11 +59,14 @@
 //! Which grey estimators extend: ratio and residual ratio tracking do, per channel, from one
 //! walk (their factors are per-collision, so every channel uses the same tentative
 //! collisions), and so does next-flight ratio tracking ([`ChromaticNextFlightRatioTracking`]:
-//! the next flight's escape probability is one scalar at the common rate). Delta tracking as
-//! a transmittance estimator does not: it is a binary event decided by one channel; its
-//! chromatic form is spectral tracking's escape weight. The power series would extend the
-//! same way as ratio tracking but is not provided here; decomposition tracking needs a per-channel control collision
-//! (one analytic distance per channel), which one shared distance cannot give.
+//! the next flight's escape probability is one scalar at the common rate), and so does the
+//! power series (CMF) ([`ChromaticPowerSeriesCmf`]: expanded about the common majorant depth
+//! `tau_bar`, so the Poisson order, the roulette and the sampled points are shared and only
+//! the null factors are per channel; the thinnest channels then carry the roulette's
+//! variance floor of the largest channel's `tau_bar`). Delta tracking as a transmittance
+//! estimator does not: it is a binary event decided by one channel; its chromatic form is
+//! spectral tracking's escape weight. Decomposition tracking needs a per-channel control
+//! collision (one analytic distance per channel), which one shared distance cannot give.
 
 mod channels;
 mod distance;

@@ -34,16 +34,27 @@ use rand::Rng;
 ///
 /// **What the common majorant does to each channel.** Cost: every channel pays the largest
 /// channel's `N + Sum_{k > N} Q_k` lookups (`N ~ tau_bar + z(level) sqrt(tau_bar)`), one
-/// lookup of all channels per point. Variance: for channel `c` the factors lie in
+/// lookup of all channels per point. Variance: channel `c`'s factors lie in
 /// `[1 - mu_bar_c / mu_bar, 1]`, with `Var f_jc = Var_x(mu_t_c) / mu_bar^2` (`x ~ mu_bar /
-/// tau_bar`): the further a channel is below the largest, the closer its factors are to a
-/// constant. Where they are constant (a channel constant on the piece, or with no
-/// extinction, factor `1`), the products are deterministic and the only randomness left is
-/// the roulette of the terms past `N`, whose `P(k; tau_bar) / Q_k <= max_k P(k; tau_bar)
-/// ~ 1 / sqrt(2 pi tau_bar)` are small: a zero channel's estimate is not exactly `1`, but
-/// `P(K <= N) + ` its roulette terms, mean `1`. A channel far below the largest therefore
-/// has a variance no larger than under its own tight majorant in the measured cases
-/// (`docs/colour.md`, transmittance table), at the largest channel's cost.
+/// tau_bar`), so a channel below the largest gets more terms of smaller spread than under
+/// its own majorant, which helps where its own series is short and noisy. But the order and
+/// the roulette are the largest channel's, and they set a **floor**: for a channel with
+/// factors `1` (no extinction on the varying pieces; nearly so for a channel far below the
+/// largest) every roulette term adds exactly `P(N; tau_bar)` (`P(k) / Q_k = P(N)` once
+/// `N >= tau_bar`), so its estimate is `P(K <= N) + R P(N; tau_bar)`, mean `1`, variance
+///
+/// ```text
+/// Var = P(N; tau_bar)^2 Var R,    P(R >= m) = Q_{N+m}
+/// ```
+///
+/// (at level `0.9`: `1.3e-3` at `tau_bar = 0.15`, `6.0e-3` at `2`, `9.4e-3` at `6`, `7.4e-3` at
+/// `15`, `6.7e-3` at `100`), where under its own majorant such a channel would be exact or
+/// nearly so. Measured on a cloud (`docs/colour.md`, `tau = 6` in the densest channel): at
+/// channel ratio `10` the thin channels' MSE is `0.14` and `0.22` of independent grey series
+/// over [`ChannelView`](super::ChannelView)s, at `100` the thinnest channel's is `2.5` times
+/// theirs (the floor) and the middle one's `0.14`; the densest channel's is the same. One
+/// series costs a third of the time of three where the channels agree, `0.75` to `0.85`
+/// where the thin channels' own series are short.
 ///
 /// **Range** (per channel, as the grey estimator's with the common `tau_bar`): when the
 /// pieces bound every channel, the factors are in `[0, 1]` (`mu_t_c / mu_bar` is one
