@@ -20,7 +20,7 @@
 //! | four lookups of a batch: a lane's coefficients, or one channel's `mu_t` on four lanes | [`ChromaticLanes`] (lane-major arrays; [`ScaledDensities`], channel-major, for [`Tinted`]) |
 //! | the walk | [`walk_chromatic`], [`ChromaticVisitor`] |
 //! | `T_c` of every channel | [`ChromaticRatioTracking`], [`ChromaticResidualRatioTracking`], [`ChromaticNextFlightRatioTracking`], [`ChromaticPowerSeriesCmf`] (one table of pieces, not a walk) |
-| per-channel bounds at a coarseness (a grid's pyramid) | [`ChromaticMedium::majorants_with`], forwarded by [`Tinted`], [`RgbGrid`], [`ChromaticEmissive`] and [`ChannelView`] |
+//! | per-channel bounds at a coarseness (a grid's pyramid) | [`ChromaticMedium::majorants_with`], forwarded by [`Tinted`], [`RgbGrid`], [`ChromaticEmissive`] and [`ChannelView`] |
 //! | a whole path: flights, NEE, phase sampling, roulette, per-channel throughput | [`ChromaticPathTracer`] |
 //! | one distance, per-channel weights | [`SpectralTracking`] (max, history-aware average), [`HeroSpectralMis`], [`SingleChannelTracking`] (Mitsuba 3 `volpath` baseline) |
 //!
