@@ -34,11 +34,11 @@ use volumetrics::colour::{
     ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb, SingleChannelTracking,
     SpectralProbabilities, SpectralTracking, Tinted,
 };
-use volumetrics::transmittance::{PowerSeriesCmf, TransmittanceEstimator};
 use volumetrics::distance::{DeltaFlight, DistanceSampler, FreeFlight};
 use volumetrics::medium::Homogeneous;
 use volumetrics::scenes::smooth_cloud;
 use volumetrics::stats::{MeanVariance, integrate};
+use volumetrics::transmittance::{PowerSeriesCmf, TransmittanceEstimator};
 use volumetrics::{Aabb, Medium, Ray};
 
 const ALBEDO: [f32; 3] = [0.9, 0.8, 0.7];

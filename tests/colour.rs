@@ -13,10 +13,9 @@ use rand_pcg::Pcg64Mcg;
 use stats_support::{four_sigma, ray};
 use volumetrics::colour::{
     ChannelView, Channels, ChromaticDistanceSampler, ChromaticFreeFlight, ChromaticMedium,
-    ChromaticPowerSeriesCmf,
-    ChromaticRatioTracking, ChromaticResidualRatioTracking, ChromaticScale, ChromaticTransmittance,
-    HeroSpectralMis, Rgb, SingleChannelTracking, SpectralProbabilities, SpectralTracking,
-    Spectrum4, Tinted,
+    ChromaticPowerSeriesCmf, ChromaticRatioTracking, ChromaticResidualRatioTracking,
+    ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb, SingleChannelTracking,
+    SpectralProbabilities, SpectralTracking, Spectrum4, Tinted,
 };
 use volumetrics::distance::{DeltaFlight, DistanceSampler, FreeFlight};
 use volumetrics::medium::{DensityScale, Grid, Homogeneous};

@@ -292,7 +292,9 @@ fn cmf_construction_and_empty_segment() {
 fn channel_view_forwards_coarseness() {
     let grey = Grid::new(
         [16, 16, 16],
-        (0..4096).map(|i| (i % 16) as f32 * 0.1 + ((i / 16) % 16) as f32 * 0.02).collect(),
+        (0..4096)
+            .map(|i| (i % 16) as f32 * 0.1 + ((i / 16) % 16) as f32 * 0.02)
+            .collect(),
         Aabb::UNIT,
         DensityScale::new(0.0, 1.0).unwrap(),
     )
@@ -304,7 +306,9 @@ fn channel_view_forwards_coarseness() {
     let r = ray([-0.5, 0.31, 0.42], [1.0, 0.1, 0.05]);
     for c in 0..3 {
         let view = ChannelView::new(&medium, c).unwrap();
-        let finest = view.majorants_with(&r, 0.0, 3.0, Coarseness::FINEST).count();
+        let finest = view
+            .majorants_with(&r, 0.0, 3.0, Coarseness::FINEST)
+            .count();
         let coarsest: Vec<_> = view
             .majorants_with(&r, 0.0, 3.0, Coarseness::COARSEST)
             .collect();

@@ -17,10 +17,10 @@ use properties_support::config;
 use proptest::prelude::*;
 use rand_pcg::Pcg64Mcg;
 use volumetrics::colour::{
-    ChannelView, ChromaticDistanceSampler, ChromaticError, ChromaticMedium, ChromaticPowerSeriesCmf,
-    ChromaticRatioTracking,
-    ChromaticResidualRatioTracking, ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb,
-    RgbGrid, SpectralProbabilities, SpectralTracking, Spectrum4, Tinted,
+    ChannelView, ChromaticDistanceSampler, ChromaticError, ChromaticMedium,
+    ChromaticPowerSeriesCmf, ChromaticRatioTracking, ChromaticResidualRatioTracking,
+    ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb, RgbGrid, SpectralProbabilities,
+    SpectralTracking, Spectrum4, Tinted,
 };
 use volumetrics::medium::{DensityScale, Grid, Homogeneous};
 use volumetrics::{Aabb, Medium, Ray};

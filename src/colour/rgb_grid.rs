@@ -4,7 +4,8 @@ use super::{
     ChromaticCoefficients, ChromaticError, ChromaticMedium, ChromaticScale, ChromaticSegment, Rgb,
 };
 use crate::medium::{
-    Coarseness, DensityScale, Grid, GridMajorants, MajorantSegment, Medium, Points4, VolError, read_vol_data,
+    Coarseness, DensityScale, Grid, GridMajorants, MajorantSegment, Medium, Points4, VolError,
+    read_vol_data,
 };
 use crate::{Aabb, Ray};
 use glam::Vec3;
