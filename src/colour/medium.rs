@@ -573,10 +573,7 @@ impl<M: Medium, C: Channels> ChromaticMedium<C> for Tinted<M, C> {
 
     #[inline(always)]
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
-        TintedMajorants {
-            inner: self.medium.majorants(ray, t_min, t_max),
-            scale: &self.scale,
-        }
+        self.majorants_with(ray, t_min, t_max, Coarseness::FINEST)
     }
 
     #[inline(always)]
@@ -586,9 +583,7 @@ impl<M: Medium, C: Channels> ChromaticMedium<C> for Tinted<M, C> {
         t_min: f32,
         t_max: f32,
     ) -> Option<Option<ChromaticSegment<C>>> {
-        self.medium
-            .single_majorant(ray, t_min, t_max)
-            .map(|s| s.map(|s| self.segment(s)))
+        self.single_majorant_with(ray, t_min, t_max, Coarseness::FINEST)
     }
 
     /// The grey medium's pieces at `coarseness` ([`Medium::majorants_with`]: a grid's
@@ -722,10 +717,7 @@ impl<C: Channels, M: ChromaticMedium<C>> Medium for ChannelView<M, C> {
 
     #[inline(always)]
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
-        ChannelMajorants {
-            inner: self.medium.majorants(ray, t_min, t_max),
-            channel: self.channel,
-        }
+        self.majorants_with(ray, t_min, t_max, Coarseness::FINEST)
     }
 
     /// The chromatic medium's single piece, if it knows it has one, in this channel.
@@ -736,9 +728,7 @@ impl<C: Channels, M: ChromaticMedium<C>> Medium for ChannelView<M, C> {
         t_min: f32,
         t_max: f32,
     ) -> Option<Option<MajorantSegment>> {
-        self.medium
-            .single_majorant(ray, t_min, t_max)
-            .map(|s| s.map(|s| s.channel(self.channel)))
+        self.single_majorant_with(ray, t_min, t_max, Coarseness::FINEST)
     }
 
     /// The chromatic medium's pieces at `coarseness` ([`ChromaticMedium::majorants_with`]),

@@ -157,10 +157,7 @@ impl ChromaticMedium<Rgb> for RgbGrid {
 
     #[inline(always)]
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
-        RgbGridMajorants {
-            inner: self.envelope.majorants(ray, t_min, t_max),
-            grid: self,
-        }
+        self.majorants_with(ray, t_min, t_max, Coarseness::FINEST)
     }
 
     #[inline(always)]
@@ -170,9 +167,7 @@ impl ChromaticMedium<Rgb> for RgbGrid {
         t_min: f32,
         t_max: f32,
     ) -> Option<Option<ChromaticSegment<Rgb>>> {
-        self.envelope
-            .single_majorant(ray, t_min, t_max)
-            .map(|s| s.map(|s| self.segment(s)))
+        self.single_majorant_with(ray, t_min, t_max, Coarseness::FINEST)
     }
 
     /// The envelope's pieces at `coarseness` (its majorant grid's pyramid, when it has one).
