@@ -2,7 +2,7 @@
 //! channel and per nanosecond of independent per-channel delta tracking, spectral tracking
 //! (maximum and history-aware average), hero sampling with spectral MIS and Mitsuba 3's
 //! single-channel `volpath` baseline, on media whose channels differ by 1x, 10x and 100x;
-//! and the transmittance of every channel by the chromatic power series (CMF) against
+//! and the transmittance of every channel by the chromatic power series (CMF, cumulative) against
 //! independent grey series per channel and chromatic ratio / next-flight ratio tracking.
 //! Writes `docs/colour.md` and its SVG charts.
 //!
@@ -30,9 +30,9 @@ use std::time::Instant;
 use svg::{Chart, Scale, Series};
 use volumetrics::colour::{
     ChannelView, ChromaticDistanceSampler, ChromaticFreeFlight, ChromaticMedium,
-    ChromaticNextFlightRatioTracking, ChromaticPowerSeriesCmf, ChromaticRatioTracking,
-    ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb, SingleChannelTracking,
-    SpectralProbabilities, SpectralTracking, Tinted,
+    ChromaticNextFlightRatioTracking, ChromaticPowerSeriesCmf, ChromaticPowerSeriesCumulative,
+    ChromaticRatioTracking, ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb,
+    SingleChannelTracking, SpectralProbabilities, SpectralTracking, Tinted,
 };
 use volumetrics::distance::{DeltaFlight, DistanceSampler, FreeFlight};
 use volumetrics::medium::Homogeneous;
@@ -130,9 +130,10 @@ fn measure<M: ChromaticMedium<Rgb>>(
         .collect()
 }
 
-const TRANSMITTANCE: [&str; 4] = [
+const TRANSMITTANCE: [&str; 5] = [
     "independent CMF (3 grey series over `ChannelView`)",
     "chromatic CMF (`ChromaticPowerSeriesCmf`)",
+    "chromatic cumulative (`ChromaticPowerSeriesCumulative`)",
     "chromatic ratio tracking",
     "chromatic next-flight ratio tracking",
 ];
@@ -151,7 +152,8 @@ fn transmittance<M: ChromaticMedium<Rgb>>(
             PowerSeriesCmf::default().transmittance(&view, ray, t_max, rng)
         })),
         1 => ChromaticPowerSeriesCmf::default().transmittance(medium, ray, t_max, rng),
-        2 => ChromaticRatioTracking.transmittance(medium, ray, t_max, rng),
+        2 => ChromaticPowerSeriesCumulative.transmittance(medium, ray, t_max, rng),
+        3 => ChromaticRatioTracking.transmittance(medium, ray, t_max, rng),
         _ => ChromaticNextFlightRatioTracking.transmittance(medium, ray, t_max, rng),
     }
 }
@@ -335,7 +337,8 @@ fn main() {
          Independent CMF: the grey `PowerSeriesCmf` on each channel's `ChannelView`, under \
          the channel's own majorant (three tables, three series); chromatic CMF: one table \
          at the common rate `max_c mu_bar_c`, one order, one roulette and one set of points \
-         for all channels (`ChromaticPowerSeriesCmf`). `ratio` columns: the chromatic CMF's \
+         for all channels (`ChromaticPowerSeriesCmf`); chromatic cumulative: the same points, \
+         the roulette on the largest term (`ChromaticPowerSeriesCumulative`). `ratio` columns: the chromatic CMF's \
          MSE over the independent CMF's, per channel.\n"
     );
     for &r in &ratios {
@@ -417,7 +420,8 @@ fn main() {
          shared and only the null factors are per channel; table above: the thin channels \
          gain from the common rate's longer series at `r = 10`, and at `r = 100` the \
          thinnest carries the shared roulette's variance floor `P(N; tau_bar)^2 Var R`). \
-         The cumulative power series would extend the same way but is not provided yet. \
+         So does the cumulative power series (`ChromaticPowerSeriesCumulative`: one \
+         roulette on the largest channel's term, every channel divided by its probability). \
          Delta tracking \
          as a transmittance estimator does not: its outcome is one binary event decided by one \
          channel (its chromatic form is spectral tracking's escape weight). Decomposition \

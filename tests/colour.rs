@@ -13,9 +13,9 @@ use rand_pcg::Pcg64Mcg;
 use stats_support::{four_sigma, ray};
 use volumetrics::colour::{
     ChannelView, Channels, ChromaticDistanceSampler, ChromaticFreeFlight, ChromaticMedium,
-    ChromaticPowerSeriesCmf, ChromaticRatioTracking, ChromaticResidualRatioTracking,
-    ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb, SingleChannelTracking,
-    SpectralProbabilities, SpectralTracking, Spectrum4, Tinted,
+    ChromaticPowerSeriesCmf, ChromaticPowerSeriesCumulative, ChromaticRatioTracking,
+    ChromaticResidualRatioTracking, ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb,
+    SingleChannelTracking, SpectralProbabilities, SpectralTracking, Spectrum4, Tinted,
 };
 use volumetrics::distance::{DeltaFlight, DistanceSampler, FreeFlight};
 use volumetrics::medium::{DensityScale, Grid, Homogeneous};
@@ -301,10 +301,11 @@ fn no_nan_inf_or_negative_weights() {
         for (medium, t_max) in [(&boxed, t_max), (&unbounded, f32::INFINITY)] {
             let rt: Rgb = ChromaticRatioTracking.transmittance(medium, &r, t_max, &mut rng);
             let rr: Rgb = ChromaticResidualRatioTracking.transmittance(medium, &r, t_max, &mut rng);
-            // Constant in every channel: the power series is its closed form, in [0, 1].
+            // Constant in every channel: the power series are their closed forms, in [0, 1].
             let ps: Rgb =
                 ChromaticPowerSeriesCmf::default().transmittance(medium, &r, t_max, &mut rng);
-            for t in [rt, rr, ps] {
+            let pc: Rgb = ChromaticPowerSeriesCumulative.transmittance(medium, &r, t_max, &mut rng);
+            for t in [rt, rr, ps, pc] {
                 assert!(
                     t.is_finite() && t.min_element() >= 0.0 && t.max_element() <= 1.0,
                     "{t}"

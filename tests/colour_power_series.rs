@@ -1,4 +1,4 @@
-//! The chromatic power-series CMF estimator (issue 10): per-channel z-tests against closed
+//! The chromatic power-series estimators, CMF and cumulative (issue 10): per-channel z-tests against closed
 //! forms (homogeneous `mu_t = (0.1, 1, 10)`, tight and under a loose majorant; a linear
 //! ramp) and against quadrature (a grid with per-channel scales), a zero channel and
 //! channels `10^4` apart, the documented range `[0, 1 + R max_k P(k; tau_bar)]` (with `R`
@@ -17,8 +17,9 @@ use stats_support::{four_sigma, ray};
 use std::cell::Cell;
 use volumetrics::canonical::ScaledMajorant;
 use volumetrics::colour::{
-    ChannelView, ChromaticCoefficients, ChromaticMedium, ChromaticPowerSeriesCmf, ChromaticScale,
-    ChromaticSegment, ChromaticTransmittance, Rgb, RgbGrid, Tinted, scalar_lookups_x4,
+    ChannelView, ChromaticCoefficients, ChromaticMedium, ChromaticPowerSeriesCmf,
+    ChromaticPowerSeriesCumulative, ChromaticScale, ChromaticSegment, ChromaticTransmittance, Rgb,
+    RgbGrid, Tinted, scalar_lookups_x4,
 };
 use volumetrics::medium::{Coarseness, DensityScale, Grid, Homogeneous, Points4, Procedural};
 use volumetrics::stats::{MeanVariance, integrate, z_test};
@@ -63,8 +64,47 @@ fn poisson_mode_pmf(lambda: f64) -> f64 {
     (k * lambda.ln() - lambda - ln_factorial).exp()
 }
 
-/// `n` CMF estimates per channel; each checked finite, non-negative and within the
-/// documented range `1 + R max_k P(k; tau_bar)`, `R <= lookups` of that estimate.
+/// The two chromatic power series and the most one roulette term adds per channel
+/// (`max_k P(k; tau_bar)` for the CMF, `exp(-tau_bar)` for the cumulative series).
+fn series(tau_bar: f64) -> [(&'static str, Series, f64); 2] {
+    [
+        (
+            "cmf",
+            Series::Cmf(ChromaticPowerSeriesCmf::default()),
+            poisson_mode_pmf(tau_bar),
+        ),
+        (
+            "cumulative",
+            Series::Cumulative(ChromaticPowerSeriesCumulative),
+            (-tau_bar).exp(),
+        ),
+    ]
+}
+
+enum Series {
+    Cmf(ChromaticPowerSeriesCmf),
+    Cumulative(ChromaticPowerSeriesCumulative),
+}
+
+impl Series {
+    fn estimate<M: ChromaticMedium<Rgb>>(
+        &self,
+        m: &M,
+        r: &Ray,
+        t_max: f32,
+        rng: &mut Pcg64Mcg,
+    ) -> Rgb {
+        match self {
+            Series::Cmf(e) => e.transmittance(m, r, t_max, rng),
+            Series::Cumulative(e) => e.transmittance(m, r, t_max, rng),
+        }
+    }
+}
+
+/// `n` estimates per channel by each series (`tau_bar` the finest pieces' common majorant
+/// depth, at most the cumulative series' coarser one, so its bound holds for both); each
+/// checked finite, non-negative and within the documented range `1 + R * per_term`, `R <=`
+/// the lookups of that estimate.
 fn estimates<M: ChromaticMedium<Rgb>>(
     medium: M,
     r: &Ray,
@@ -72,26 +112,32 @@ fn estimates<M: ChromaticMedium<Rgb>>(
     tau_bar: f64,
     n: usize,
     seed: u128,
-) -> [MeanVariance; 3] {
+) -> Vec<(&'static str, [MeanVariance; 3])> {
     let medium = Counted {
         inner: medium,
         lookups: Cell::new(0),
     };
-    let estimator = ChromaticPowerSeriesCmf::default();
-    let p_max = poisson_mode_pmf(tau_bar);
     let mut rng = Pcg64Mcg::new(seed);
-    let mut out = [MeanVariance::default(); 3];
-    for _ in 0..n {
-        medium.lookups.set(0);
-        let t = estimator.transmittance(&medium, r, t_max, &mut rng);
-        let bound = 1.0 + medium.lookups.get() as f64 * p_max;
-        for c in 0..3 {
-            assert!(t[c].is_finite() && t[c] >= 0.0, "{t}");
-            assert!(t[c] as f64 <= bound * (1.0 + 1e-5), "{t} above {bound}");
-            out[c].push(t[c] as f64);
-        }
-    }
-    out
+    series(tau_bar)
+        .into_iter()
+        .map(|(name, estimator, per_term)| {
+            let mut out = [MeanVariance::default(); 3];
+            for _ in 0..n {
+                medium.lookups.set(0);
+                let t = estimator.estimate(&medium, r, t_max, &mut rng);
+                let bound = 1.0 + medium.lookups.get() as f64 * per_term;
+                for c in 0..3 {
+                    assert!(t[c].is_finite() && t[c] >= 0.0, "{name}: {t}");
+                    assert!(
+                        t[c] as f64 <= bound * (1.0 + 1e-5),
+                        "{name}: {t} above {bound}"
+                    );
+                    out[c].push(t[c] as f64);
+                }
+            }
+            (name, out)
+        })
+        .collect()
 }
 
 /// The z-test at 4 sigma; a channel whose estimates are all equal (a closed form) must match
@@ -118,7 +164,7 @@ fn issue_scale() -> ChromaticScale<Rgb> {
 /// the closed form, no lookup) and under a majorant twice the density (every piece varying:
 /// the series, with `tau_bar = 2 * 10 * 0.5 = 10` shared by all channels).
 #[test]
-fn cmf_homogeneous_per_channel() {
+fn series_homogeneous_per_channel() {
     let (r, t_max) = (ray([0.5, 0.5, -1.0], [0.0, 0.0, 1.0]), 1.5);
     let tight = Tinted::new(
         Homogeneous::bounded(0.0, 1.0, Aabb::UNIT).unwrap(),
@@ -141,18 +187,24 @@ fn cmf_homogeneous_per_channel() {
         &mut Pcg64Mcg::new(1),
     );
     assert_eq!(counted.lookups.get(), 0, "constant pieces are closed forms");
-    let l = estimates(&loose, &r, t_max, 10.0, 40_000, 2);
-    for (c, mu) in [0.1f64, 1.0, 10.0].into_iter().enumerate() {
-        let exact = (-0.5 * mu).exp();
-        assert!((t[c] as f64 - exact).abs() <= 1e-6 * exact, "tight {t}");
-        check(&l[c], exact, &format!("loose channel {c}"));
+    let tight_cumulative =
+        ChromaticPowerSeriesCumulative.transmittance(&counted, &r, t_max, &mut Pcg64Mcg::new(1));
+    assert_eq!(counted.lookups.get(), 0, "constant pieces are closed forms");
+    for (name, l) in estimates(&loose, &r, t_max, 10.0, 40_000, 2) {
+        for (c, mu) in [0.1f64, 1.0, 10.0].into_iter().enumerate() {
+            let exact = (-0.5 * mu).exp();
+            for t in [t, tight_cumulative] {
+                assert!((t[c] as f64 - exact).abs() <= 1e-6 * exact, "tight {t}");
+            }
+            check(&l[c], exact, &format!("{name}, loose channel {c}"));
+        }
     }
 }
 
 /// A ramp `d(x) = x` across the unit box with extinction `(0.3, 2, 6)`: `tau_c =
 /// sigma_t_c / 2`, `tau_bar = 6`.
 #[test]
-fn cmf_ramp_per_channel() {
+fn series_ramp_per_channel() {
     let ramp = Procedural::new(
         |p: Vec3| p.x,
         Aabb::UNIT,
@@ -163,20 +215,12 @@ fn cmf_ramp_per_channel() {
     let sigma_t = [0.3f64, 2.0, 6.0];
     let scale = ChromaticScale::new(Rgb::ZERO, Rgb::new(0.3, 2.0, 6.0)).unwrap();
     let ramp = Tinted::new(ramp, scale).unwrap();
-    let l = estimates(
-        &ramp,
-        &ray([-1.0, 0.5, 0.5], [1.0, 0.0, 0.0]),
-        3.0,
-        6.0,
-        40_000,
-        3,
-    );
-    for c in 0..3 {
-        check(
-            &l[c],
-            (-0.5 * sigma_t[c]).exp(),
-            &format!("ramp channel {c}"),
-        );
+    let r = ray([-1.0, 0.5, 0.5], [1.0, 0.0, 0.0]);
+    for (name, l) in estimates(&ramp, &r, 3.0, 6.0, 40_000, 3) {
+        for c in 0..3 {
+            let exact = (-0.5 * sigma_t[c]).exp();
+            check(&l[c], exact, &format!("{name}, ramp channel {c}"));
+        }
     }
 }
 
@@ -212,29 +256,30 @@ fn grid_case(sigma: Rgb, n: usize, seed: u128) {
         .majorants(&r, 0.0, t_max)
         .map(|s| rate * s.majorant as f64 * s.length() as f64)
         .sum();
-    let l = estimates(&medium, &r, t_max, tau_bar, n, seed);
-    for c in 0..3 {
-        let exact = (-(sigma[c] as f64) * tau_d).exp();
-        check(&l[c], exact, &format!("grid {sigma} channel {c}"));
+    for (name, l) in estimates(&medium, &r, t_max, tau_bar, n, seed) {
+        for c in 0..3 {
+            let exact = (-(sigma[c] as f64) * tau_d).exp();
+            check(&l[c], exact, &format!("{name}, grid {sigma} channel {c}"));
+        }
     }
 }
 
 #[test]
-fn cmf_grid_per_channel_scales() {
+fn series_grid_per_channel_scales() {
     grid_case(Rgb::new(0.5, 2.0, 8.0), 40_000, 4);
 }
 
 /// A channel exactly zero (estimates of mean `1`, spread only by the roulette past the
 /// common order), and channels `10^4` apart; finite, non-negative, within range.
 #[test]
-fn cmf_zero_channel_and_channels_far_apart() {
+fn series_zero_channel_and_channels_far_apart() {
     grid_case(Rgb::new(0.0, 1e-2, 1e2), 20_000, 5);
     grid_case(Rgb::new(1e-3, 0.0, 10.0), 20_000, 6);
 }
 
 /// A three-channel grid (the envelope's pieces, minorant 0): against quadrature per channel.
 #[test]
-fn cmf_rgb_grid_per_channel() {
+fn series_rgb_grid_per_channel() {
     let voxels: Vec<f32> = (0..3 * 64)
         .map(|i| (((i * 7919) % 13) as f32) * [0.05, 0.5, 0.2][i % 3])
         .collect();
@@ -246,24 +291,31 @@ fn cmf_rgb_grid_per_channel() {
         .majorants(&r, 0.0, t_max)
         .map(|s| s.majorant_max() as f64 * s.length() as f64)
         .sum();
-    let l = estimates(&grid, &r, t_max, tau_bar, 40_000, 7);
-    for c in 0..3 {
+    let tau = [0, 1, 2].map(|c| {
         let channel = grid.channel(c).unwrap();
-        let tau = integrate(
+        integrate(
             |t| channel.density(r.at(t as f32)) as f64,
             0.0,
             t_max as f64,
             1e-9,
         )
-        .value;
-        check(&l[c], (-tau).exp(), &format!("rgb grid channel {c}"));
+        .value
+    });
+    for (name, l) in estimates(&grid, &r, t_max, tau_bar, 40_000, 7) {
+        for c in 0..3 {
+            check(
+                &l[c],
+                (-tau[c]).exp(),
+                &format!("{name}, rgb grid channel {c}"),
+            );
+        }
     }
 }
 
 /// Invalid levels are errors; an empty segment transmits everything; the level is the grey
 /// estimator's.
 #[test]
-fn cmf_construction_and_empty_segment() {
+fn series_construction_and_empty_segment() {
     for level in [0.0, 1.0, f32::NAN, -0.5] {
         assert!(ChromaticPowerSeriesCmf::new(level).is_err());
     }
@@ -280,6 +332,12 @@ fn cmf_construction_and_empty_segment() {
     // An infinite constant piece: closed form per channel.
     assert_eq!(
         e.transmittance(&m, &r, f32::INFINITY, &mut rng),
+        Rgb::new(1.0, 0.0, 0.0)
+    );
+    let cumulative = ChromaticPowerSeriesCumulative;
+    assert_eq!(cumulative.transmittance(&m, &r, 0.0, &mut rng), Rgb::ONE);
+    assert_eq!(
+        cumulative.transmittance(&m, &r, f32::INFINITY, &mut rng),
         Rgb::new(1.0, 0.0, 0.0)
     );
 }

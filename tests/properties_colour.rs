@@ -3,7 +3,7 @@
 //! a tinted grid (bit for bit, the f32 lookups under the f32 majorants), channel views agree
 //! with the chromatic lookups, ratio and residual ratio estimates lie in `[0, 1]`, hero +
 //! spectral MIS weights in `[0, N]`, spectral tracking weights are finite and non-negative,
-//! power-series CMF estimates are finite and non-negative (their upper range, with the
+//! power-series (CMF, cumulative) estimates are finite and non-negative (their upper range, with the
 //! roulette terms counted, is tested in `tests/colour_power_series.rs`),
 //! with channels from exactly zero to 10^4 apart; invalid scales are errors, never panics.
 
@@ -118,6 +118,8 @@ proptest! {
                 let t: Rgb = ChromaticRatioTracking.transmittance(&m, &r, t_max, &mut rng);
                 let p: Rgb = ChromaticPowerSeriesCmf::default().transmittance(&m, &r, t_max, &mut rng);
                 prop_assert!(p.is_finite() && p.min_element() >= 0.0, "cmf {p}");
+                let pc: Rgb = ChromaticPowerSeriesCumulative.transmittance(&m, &r, t_max, &mut rng);
+                prop_assert!(pc.is_finite() && pc.min_element() >= 0.0, "cumulative {pc}");
                 let q: Rgb = ChromaticResidualRatioTracking.transmittance(&m, &r, t_max, &mut rng);
                 prop_assert!(q.min_element() >= 0.0 && q.max_element() <= 1.0);
                 let hero = HeroSpectralMis.sample(&m, &r, t_max, &mut rng).weight();
@@ -129,6 +131,8 @@ proptest! {
                 let t: Rgb = ChromaticRatioTracking.transmittance(&m, &r, t_max, &mut rng);
                 let p: Rgb = ChromaticPowerSeriesCmf::default().transmittance(&m, &r, t_max, &mut rng);
                 prop_assert!(p.is_finite() && p.min_element() >= 0.0, "cmf {p}");
+                let pc: Rgb = ChromaticPowerSeriesCumulative.transmittance(&m, &r, t_max, &mut rng);
+                prop_assert!(pc.is_finite() && pc.min_element() >= 0.0, "cumulative {pc}");
                 let q: Rgb = ChromaticResidualRatioTracking.transmittance(&m, &r, t_max, &mut rng);
                 prop_assert!(q.min_element() >= 0.0 && q.max_element() <= 1.0);
                 let hero = HeroSpectralMis.sample(&m, &r, t_max, &mut rng).weight();
@@ -163,6 +167,8 @@ proptest! {
         prop_assert!(t.min_element() >= 0.0 && t.max_element() <= 1.0, "{t}");
         let p: Rgb = ChromaticPowerSeriesCmf::default().transmittance(&grid, &r, t_max, &mut rng);
         prop_assert!(p.is_finite() && p.min_element() >= 0.0, "cmf {p}");
+        let pc: Rgb = ChromaticPowerSeriesCumulative.transmittance(&grid, &r, t_max, &mut rng);
+        prop_assert!(pc.is_finite() && pc.min_element() >= 0.0, "cumulative {pc}");
     }
 
     #[test]

@@ -19,7 +19,7 @@
 //! | one channel as a grey [`crate::Medium`] (every grey estimator on it) | [`ChannelView`] |
 //! | four lookups of a batch: a lane's coefficients, or one channel's `mu_t` on four lanes | [`ChromaticLanes`] (lane-major arrays; [`ScaledDensities`], channel-major, for [`Tinted`]) |
 //! | the walk | [`walk_chromatic`], [`ChromaticVisitor`] |
-//! | `T_c` of every channel | [`ChromaticRatioTracking`], [`ChromaticResidualRatioTracking`], [`ChromaticNextFlightRatioTracking`], [`ChromaticPowerSeriesCmf`] (one table of pieces, not a walk) |
+//! | `T_c` of every channel | [`ChromaticRatioTracking`], [`ChromaticResidualRatioTracking`], [`ChromaticNextFlightRatioTracking`], [`ChromaticPowerSeriesCmf`], [`ChromaticPowerSeriesCumulative`] (one table of pieces, not a walk) |
 //! | per-channel bounds at a coarseness (a grid's pyramid) | [`ChromaticMedium::majorants_with`], forwarded by [`Tinted`], [`RgbGrid`], [`ChromaticEmissive`] and [`ChannelView`] |
 //! | a whole path: flights, NEE, phase sampling, roulette, per-channel throughput | [`ChromaticPathTracer`] |
 //! | one distance, per-channel weights | [`SpectralTracking`] (max, history-aware average), [`HeroSpectralMis`], [`SingleChannelTracking`] (Mitsuba 3 `volpath` baseline) |
@@ -94,7 +94,7 @@ pub use medium::{
 };
 pub use next_flight::ChromaticNextFlightRatioTracking;
 pub use path::ChromaticPathTracer;
-pub use power_series::ChromaticPowerSeriesCmf;
+pub use power_series::{ChromaticPowerSeriesCmf, ChromaticPowerSeriesCumulative};
 pub use rgb_grid::{RgbGrid, RgbGridMajorants};
 pub use transmittance::{
     ChromaticRatioTracking, ChromaticResidualRatioTracking, ChromaticTransmittance,

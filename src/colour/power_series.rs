@@ -1,4 +1,5 @@
-//! The chromatic power series (CMF): every channel's series from one set of points.
+//! The chromatic power series (CMF and cumulative): every channel's series from one set of
+//! points.
 
 use super::{Channels, ChromaticMedium, ChromaticSegment, ChromaticTransmittance};
 use crate::Ray;
@@ -6,6 +7,7 @@ use crate::medium::{Coarseness, MajorantSegment};
 use crate::random::uniform;
 use crate::transmittance::pieces::{Piece, Pieces};
 use crate::transmittance::power_series_cmf::{SeriesTerm, cmf_sum};
+use crate::transmittance::power_series_cumulative::cumulative_sum;
 use crate::transmittance::{PowerSeriesCmf, PowerSeriesCmfError};
 use rand::Rng;
 
@@ -114,6 +116,57 @@ impl From<PowerSeriesCmf> for ChromaticPowerSeriesCmf {
     }
 }
 
+/// The power-series cumulative estimator of every channel at once (Georgiev, Misso,
+/// Hachisuka, Nowrouzezahrai, Krivanek, Jarosz 2019; the grey
+/// [`crate::transmittance::PowerSeriesCumulative`]), on the pieces at the common rate
+/// `mu_bar = max_c mu_bar_c` (at [`Coarseness::COARSEST`], as the grey estimator):
+///
+/// ```text
+/// T_c ~ exp(-tau_const_c) exp(-tau_bar) Sum_k W_kc,   W_kc = prod_{j=1}^{k} (tau_bar / j) (1 - mu_t_c(x_j) / mu_bar(x_j))
+/// ```
+///
+/// As in [`ChromaticPowerSeriesCmf`], the series of every channel is expanded about the
+/// common `tau_bar`, and the points `x_j ~ mu_bar / tau_bar` are shared. The roulette is
+/// shared too: with the next terms in hand, the sum goes on with probability
+/// `p = min(1, max_c |W_kc|)` and every channel of a survivor is divided by `p`. The
+/// probability depends only on the past, so each channel stays **unbiased**; it is the
+/// largest term's, so the channel with the largest terms (the thinnest: its factors are
+/// nearest `1`) decides how long the series runs, and a denser channel's terms ride along
+/// at no extra lookups. Terms are kept as one log scale and per-channel mantissas (`W_kc =
+/// exp(ln_w) w_c`, `max_c |w_c| = 1`), so `tau_bar = 1e4` is finite.
+///
+/// **Range** (per channel): when the pieces bound every channel, the terms before the
+/// roulette sum to at most `exp(-tau_bar) Sum_k tau_bar^k / k! = 1` in every channel, and each
+/// surviving roulette term adds at most `exp(-tau_bar)` (every channel's `|W_kc|` is at most
+/// the largest, `1` after the division): an estimate lies in `[0, 1 + R exp(-tau_bar)]` with
+/// `R` its roulette terms, never negative. The mean is `T_c`; do not clamp.
+///
+/// Cost: as the grey estimator of the *thinnest* channel under the common majorant: about
+/// `e tau_bar f` lookups for a mean null factor `f` of that channel (the roulette starts once
+/// its terms drop below `1`), one lookup of every channel per point.
+///
+/// ```
+/// use glam::Vec3;
+/// use volumetrics::colour::{ChromaticPowerSeriesCumulative, ChromaticScale, ChromaticTransmittance, Rgb, Tinted};
+/// use volumetrics::medium::{DensityScale, Procedural};
+/// use volumetrics::{Aabb, Ray};
+///
+/// let ramp = Procedural::new(|p: Vec3| p.x, Aabb::UNIT, 1.0, DensityScale::new(0.0, 1.0).unwrap())
+///     .unwrap();
+/// let scale = ChromaticScale::new(Rgb::ZERO, Rgb::new(0.5, 1.0, 2.0)).unwrap();
+/// let medium = Tinted::new(ramp, scale).unwrap();
+/// let ray = Ray::new(Vec3::new(-1.0, 0.5, 0.5), Vec3::X).unwrap();
+/// let mut rng = rand_pcg::Pcg64Mcg::new(4);
+/// let n = 20_000;
+/// let mean = (0..n)
+///     .map(|_| ChromaticPowerSeriesCumulative.transmittance(&medium, &ray, 3.0, &mut rng))
+///     .fold(Rgb::ZERO, |a, b| a + b) / n as f32;
+/// let exact = Rgb::new((-0.25f32).exp(), (-0.5f32).exp(), (-1.0f32).exp());
+/// assert!((mean - exact).abs().max_element() < 0.01);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ChromaticPowerSeriesCumulative;
+
 impl<C: Channels> Piece for ChromaticSegment<C> {
     type Depth = C;
 
@@ -170,27 +223,72 @@ impl<C: Channels> SeriesTerm for C {
     fn is_zero(&self) -> bool {
         self.abs_channels().max_channel() == 0.0
     }
+
+    #[inline(always)]
+    fn normalised(self) -> (Self, f64) {
+        let m = self.abs_channels().max_channel();
+        (self / C::splat_channels(m), m as f64)
+    }
+}
+
+/// The pieces of `medium` along `ray` at `coarseness` for a chromatic series, with the
+/// constant pieces' transmittance per channel (`Err(T)` where no lookup is needed or
+/// allowed), and the null factors `1 - mu_t_c(x) / mu_bar(x)` at `x ~ mu_bar / tau_bar`, one
+/// lookup of every channel.
+fn series<C: Channels, M: ChromaticMedium<C> + ?Sized>(
+    medium: &M,
+    ray: &Ray,
+    t_max: f32,
+    coarseness: Coarseness,
+) -> Result<(Pieces<ChromaticSegment<C>>, C), C> {
+    Pieces::collect_from(ray, t_max, |ray, t_max| {
+        medium.majorants_with(ray, 0.0, t_max, coarseness)
+    })
+    .for_series()
+}
+
+/// One null factor per channel at the point of majorant depth `u tau_bar` (`u` in `[0, 1)`):
+/// every factor in `[0, 1]` when the piece bounds every channel (`mu_t_c / mu_bar` is one
+/// rounded division of `mu_t_c <= mu_bar`).
+#[inline]
+fn null_factors<C: Channels, M: ChromaticMedium<C> + ?Sized>(
+    pieces: &Pieces<ChromaticSegment<C>>,
+    medium: &M,
+    u: f32,
+) -> C {
+    let (segment, t, majorant) = pieces.at_depth(u as f64 * pieces.varying_majorant_depth());
+    let mu_t = medium.coefficients(pieces.ray().at(t)).mu_t();
+    crate::checks::check_majorant(mu_t.max_channel(), &segment.scalar());
+    C::splat_channels(1.0) - mu_t / C::splat_channels(majorant as f32)
 }
 
 impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticTransmittance<C, M>
     for ChromaticPowerSeriesCmf
 {
     fn transmittance<R: Rng + ?Sized>(&self, medium: &M, ray: &Ray, t_max: f32, rng: &mut R) -> C {
-        let pieces = Pieces::collect_from(ray, t_max, |ray, t_max| {
-            medium.majorants_with(ray, 0.0, t_max, Coarseness::FINEST)
-        });
-        let (pieces, constant) = match pieces.for_series() {
+        let (pieces, constant) = match series(medium, ray, t_max, Coarseness::FINEST) {
             Ok(p) => p,
             Err(t) => return t,
         };
         let lambda = pieces.varying_majorant_depth();
-        let one = C::splat_channels(1.0);
         let sum = cmf_sum(lambda, self.grey.level(), rng, |rng| {
-            let (segment, t, majorant) =
-                pieces.at_depth(uniform(rng) as f64 * pieces.varying_majorant_depth());
-            let mu_t = medium.coefficients(pieces.ray().at(t)).mu_t();
-            crate::checks::check_majorant(mu_t.max_channel(), &segment.scalar());
-            one - mu_t / C::splat_channels(majorant as f32)
+            null_factors(&pieces, medium, uniform(rng))
+        });
+        constant * sum
+    }
+}
+
+impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticTransmittance<C, M>
+    for ChromaticPowerSeriesCumulative
+{
+    fn transmittance<R: Rng + ?Sized>(&self, medium: &M, ray: &Ray, t_max: f32, rng: &mut R) -> C {
+        let (pieces, constant) = match series(medium, ray, t_max, Coarseness::COARSEST) {
+            Ok(p) => p,
+            Err(t) => return t,
+        };
+        let lambda = pieces.varying_majorant_depth();
+        let sum = cumulative_sum(lambda, rng, |rng| {
+            null_factors(&pieces, medium, uniform(rng))
         });
         constant * sum
     }

@@ -39,7 +39,7 @@ mod jackknife;
 mod next_flight;
 pub(crate) mod pieces;
 pub(crate) mod power_series_cmf;
-mod power_series_cumulative;
+pub(crate) mod power_series_cumulative;
 mod progressive;
 mod ratio;
 mod ray_marching;

@@ -151,6 +151,9 @@ pub(crate) trait SeriesTerm: Copy {
     fn plus_scaled(self, term: Self, w: f64) -> Self;
     /// Whether every channel is `0` (every later term is then `0`).
     fn is_zero(&self) -> bool;
+    /// `(self / m, m)` with `m = max_c |self_c|` (the largest channel of the quotient is
+    /// `+-1` exactly; undefined when `m = 0`).
+    fn normalised(self) -> (Self, f64);
 }
 
 impl SeriesTerm for f64 {
@@ -177,6 +180,12 @@ impl SeriesTerm for f64 {
     #[inline(always)]
     fn is_zero(&self) -> bool {
         *self == 0.0
+    }
+
+    #[inline(always)]
+    fn normalised(self) -> (Self, f64) {
+        let m = self.abs();
+        (self / m, m)
     }
 }
 

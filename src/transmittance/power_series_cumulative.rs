@@ -1,6 +1,7 @@
 use super::TransmittanceEstimator;
 use super::chance;
 use super::pieces::Pieces;
+use super::power_series_cmf::SeriesTerm;
 use crate::Ray;
 use crate::medium::Medium;
 use crate::random::uniform;
@@ -51,6 +52,49 @@ use rand::Rng;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PowerSeriesCumulative;
 
+/// The cumulative sum of the varying pieces, `exp(-lambda) Sum_k W_k` with the roulette
+/// driven by the terms (see [`PowerSeriesCumulative`]), the null factors `null_factor(rng)`
+/// drawn one per term (every channel of a term from the same point).
+///
+/// A term is kept as a shared log scale and per-channel mantissas, `W_kc = exp(ln_w) w_c`
+/// with `max_c |w_c| = 1`, so that `tau_bar^k / k!` neither overflows nor underflows; the
+/// roulette plays on the largest channel, `p = min(1, max_c |W_kc|)`, and a survivor is
+/// divided by `p` in every channel: one probability for all channels, known before the
+/// channels are divided, so every channel stays unbiased. With one channel (`w = +-1`) this
+/// is the grey estimator exactly.
+#[inline]
+pub(crate) fn cumulative_sum<P: SeriesTerm, R: Rng + ?Sized>(
+    lambda: f64,
+    rng: &mut R,
+    mut null_factor: impl FnMut(&mut R) -> P,
+) -> P {
+    let ln_lambda = lambda.ln();
+    // The running term W_k as ln max_c |W_kc| and the mantissas W_kc / max_c |W_kc|.
+    let (mut ln_w, mut w) = (0.0f64, P::one());
+    let mut sum = P::zero().plus_scaled(P::one(), (-lambda).exp());
+    let mut k = 1u64;
+    loop {
+        let (next, largest) = w.times(null_factor(rng)).normalised();
+        if largest == 0.0 {
+            break;
+        }
+        let mut ln_next = ln_w + ln_lambda - (k as f64).ln() + largest.ln();
+        if ln_next < 0.0 {
+            // Survive with probability max_c |W_kc| < 1, carrying it / P(survive) ~ 1.
+            let q = ln_next.exp();
+            if !chance::happens(q, rng) {
+                break;
+            }
+            ln_next -= chance::probability(q).ln();
+        }
+        ln_w = ln_next;
+        w = next;
+        sum = sum.plus_scaled(w, (ln_w - lambda).exp());
+        k += 1;
+    }
+    sum
+}
+
 impl<M: Medium + ?Sized> TransmittanceEstimator<M> for PowerSeriesCumulative {
     fn transmittance<R: Rng + ?Sized>(
         &self,
@@ -69,31 +113,7 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for PowerSeriesCumulative {
             Err(t) => return t,
         };
         let lambda = pieces.varying_majorant_depth();
-        let ln_lambda = lambda.ln();
-        // The running term W_k as ln |W_k| and its sign.
-        let (mut ln_w, mut negative) = (0.0f64, false);
-        let mut sum = (-lambda).exp();
-        let mut k = 1u64;
-        loop {
-            let factor = pieces.null_factor(medium, uniform(rng));
-            if factor == 0.0 {
-                break;
-            }
-            let mut ln_next = ln_w + ln_lambda - (k as f64).ln() + factor.abs().ln();
-            if ln_next < 0.0 {
-                // Survive with probability |W_k| < 1, carrying |W_k| / P(survive) ~ 1.
-                let q = ln_next.exp();
-                if !chance::happens(q, rng) {
-                    break;
-                }
-                ln_next -= chance::probability(q).ln();
-            }
-            ln_w = ln_next;
-            negative ^= factor < 0.0;
-            let term = (ln_w - lambda).exp();
-            sum += if negative { -term } else { term };
-            k += 1;
-        }
+        let sum = cumulative_sum(lambda, rng, |rng| pieces.null_factor(medium, uniform(rng)));
         (constant * sum) as f32
     }
 }
