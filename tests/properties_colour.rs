@@ -18,9 +18,9 @@ use proptest::prelude::*;
 use rand_pcg::Pcg64Mcg;
 use volumetrics::colour::{
     ChannelView, ChromaticDistanceSampler, ChromaticError, ChromaticMedium,
-    ChromaticPowerSeriesCmf, ChromaticRatioTracking, ChromaticResidualRatioTracking,
-    ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb, RgbGrid, SpectralProbabilities,
-    SpectralTracking, Spectrum4, Tinted,
+    ChromaticPowerSeriesCmf, ChromaticPowerSeriesCumulative, ChromaticRatioTracking,
+    ChromaticResidualRatioTracking, ChromaticScale, ChromaticTransmittance, HeroSpectralMis, Rgb,
+    RgbGrid, SpectralProbabilities, SpectralTracking, Spectrum4, Tinted,
 };
 use volumetrics::medium::{DensityScale, Grid, Homogeneous};
 use volumetrics::{Aabb, Medium, Ray};
