@@ -33,7 +33,7 @@
 //! | `t ~ 1 / r^2` toward a point light (equiangular) | [`distance::Equiangular`] |
 //! | single scattering `Int T mu_s Ls` from a point light, by MIS | [`distance::SingleScattering`], [`distance::PointLight`], [`distance::mis_weights`] |
 //! | the null-collision walk they share | [`track`] |
-//! | colour: `mu_a_c`, `mu_s_c` per channel (RGB, 4 wavelengths), `T_c` from one walk, spectral tracking, spectral MIS | [`colour`] |
+//! | colour: `mu_a_c`, `mu_s_c` per channel (RGB, 4 wavelengths), `T_c` from one walk (ratio, residual ratio, next-flight ratio) or one table of pieces (power series, CMF and cumulative), spectral tracking, spectral MIS | [`colour`] |
 //! | proof: moments, z-, chi-square and KS tests | [`stats`] |
 //! | media with exact `tau` to test against | [`canonical`] |
 //! | cost in lookups | [`counting::Counting`] |

@@ -63,7 +63,9 @@
 //! power series (CMF) ([`ChromaticPowerSeriesCmf`]: expanded about the common majorant depth
 //! `tau_bar`, so the Poisson order, the roulette and the sampled points are shared and only
 //! the null factors are per channel; the thinnest channels then carry the roulette's
-//! variance floor of the largest channel's `tau_bar`). Delta tracking as a transmittance
+//! variance floor of the largest channel's `tau_bar`), and so does the cumulative power
+//! series ([`ChromaticPowerSeriesCumulative`]: the same points, one roulette on the largest
+//! channel's term, every channel divided by its probability). Delta tracking as a transmittance
 //! estimator does not: it is a binary event decided by one channel; its chromatic form is
 //! spectral tracking's escape weight. Decomposition tracking needs a per-channel control
 //! collision (one analytic distance per channel), which one shared distance cannot give.

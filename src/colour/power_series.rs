@@ -55,8 +55,10 @@ use rand::Rng;
 /// channel ratio `10` the thin channels' MSE is `0.14` and `0.22` of independent grey series
 /// over [`ChannelView`](super::ChannelView)s, at `100` the thinnest channel's is `2.5` times
 /// theirs (the floor) and the middle one's `0.14`; the densest channel's is the same. One
-/// series costs a third of the time of three where the channels agree, `0.75` to `0.85`
-/// where the thin channels' own series are short.
+/// series costs `0.3` to `0.5` of the time of three where the channels agree, `0.6` to
+/// `0.85` where the thin channels' own series are short (two runs on a loaded machine). Where the floor matters (channels 100x
+/// apart), [`ChromaticPowerSeriesCumulative`] has none: its roulette runs on the largest
+/// term, the thinnest channel's.
 ///
 /// **Range** (per channel, as the grey estimator's with the common `tau_bar`): when the
 /// pieces bound every channel, the factors are in `[0, 1]` (`mu_t_c / mu_bar` is one
