@@ -96,22 +96,24 @@ fn estimate<M: ChromaticMedium<Rgb>>(
     }
 }
 
-fn measure<M: ChromaticMedium<Rgb>>(
-    medium: &M,
-    ray: &Ray,
-    t_max: f32,
+/// `n` estimates of each of `count` estimators (`estimate(which, rng)`, seeds `seed + which`)
+/// against `reference`: MSE, variance and largest estimate per channel, ns per estimate.
+fn cells(
+    count: usize,
+    seed: u128,
     reference: [f64; 3],
     n: usize,
+    estimate: impl Fn(usize, &mut rand_pcg::Pcg64Mcg) -> [f32; 3],
 ) -> Vec<Cell> {
-    (0..ESTIMATORS.len())
+    (0..count)
         .map(|which| {
-            let mut rng = rand_pcg::Pcg64Mcg::new(1000 + which as u128);
+            let mut rng = rand_pcg::Pcg64Mcg::new(seed + which as u128);
             let mut stats = [MeanVariance::default(); 3];
             let mut sq = [0.0f64; 3];
             let mut max = [0.0f64; 3];
             let start = Instant::now();
             for _ in 0..n {
-                let e = black_box(estimate(which, medium, ray, t_max, &mut rng));
+                let e = black_box(estimate(which, &mut rng));
                 for c in 0..3 {
                     let x = e[c] as f64;
                     stats[c].push(x);
@@ -128,6 +130,18 @@ fn measure<M: ChromaticMedium<Rgb>>(
             }
         })
         .collect()
+}
+
+fn measure<M: ChromaticMedium<Rgb>>(
+    medium: &M,
+    ray: &Ray,
+    t_max: f32,
+    reference: [f64; 3],
+    n: usize,
+) -> Vec<Cell> {
+    cells(ESTIMATORS.len(), 1000, reference, n, |which, rng| {
+        estimate(which, medium, ray, t_max, rng)
+    })
 }
 
 const TRANSMITTANCE: [&str; 5] = [
@@ -158,7 +172,7 @@ fn transmittance<M: ChromaticMedium<Rgb>>(
     }
 }
 
-/// Per transmittance estimator: the variance per channel (against the exact `T_c`, as MSE)
+/// Per transmittance estimator: the MSE and variance per channel against the exact `T_c`,
 /// and ns per estimate.
 fn measure_transmittance<M: ChromaticMedium<Rgb>>(
     medium: &M,
@@ -167,30 +181,9 @@ fn measure_transmittance<M: ChromaticMedium<Rgb>>(
     exact: [f64; 3],
     n: usize,
 ) -> Vec<Cell> {
-    (0..TRANSMITTANCE.len())
-        .map(|which| {
-            let mut rng = rand_pcg::Pcg64Mcg::new(2000 + which as u128);
-            let mut sq = [0.0f64; 3];
-            let mut max = [0.0f64; 3];
-            let start = Instant::now();
-            for _ in 0..n {
-                let t = black_box(transmittance(which, medium, ray, t_max, &mut rng));
-                for c in 0..3 {
-                    let x = t[c] as f64;
-                    sq[c] += (x - exact[c]).powi(2);
-                    max[c] = max[c].max(x);
-                }
-            }
-            let ns = start.elapsed().as_nanos() as f64 / n as f64;
-            let mse = sq.map(|s| s / n as f64);
-            Cell {
-                mse,
-                variance: mse,
-                max,
-                ns,
-            }
-        })
-        .collect()
+    cells(TRANSMITTANCE.len(), 2000, exact, n, |which, rng| {
+        transmittance(which, medium, ray, t_max, rng).to_array()
+    })
 }
 
 fn reference(tau: [f64; 3]) -> [f64; 3] {
@@ -357,7 +350,7 @@ fn main() {
             (-tau[2]).exp()
         );
         for (k, c) in cells.iter().enumerate() {
-            let ratio = [0, 1, 2].map(|i| c.variance[i] / cells[0].variance[i]);
+            let ratio = [0, 1, 2].map(|i| c.mse[i] / cells[0].mse[i]);
             let _ = writeln!(
                 out,
                 "| {} | {:.2e}, {:.2e}, {:.2e} | {:.0} | {:.3e} | {:.3} | {:.2}, {:.2}, {:.2} |",

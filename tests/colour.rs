@@ -6,7 +6,10 @@
 // Per-channel index loops read as the per-channel formulas do.
 #![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
+mod colour_support;
 mod stats_support;
+
+use colour_support::{GridCase, grid_case};
 
 use glam::{Vec3, Vec3A};
 use rand_pcg::Pcg64Mcg;
@@ -218,31 +221,14 @@ fn channel_views_delta_tracking_ks() {
 /// trilinear field (independent of the walk).
 #[test]
 fn grid_per_channel_scales() {
-    let grey = Grid::new(
-        [4, 4, 4],
-        (0..64).map(|i| ((i * 37) % 11) as f32 * 0.3).collect(),
-        Aabb::UNIT,
-        DensityScale::new(0.0, 1.0).unwrap(),
-    )
-    .unwrap()
-    .with_majorant_resolution([2, 2, 2])
-    .unwrap();
     let sigma = Rgb::new(0.5, 2.0, 8.0);
-    let medium = Tinted::with_max_density(
-        grey.clone(),
-        ChromaticScale::new(sigma * 0.3, sigma * 0.7).unwrap(),
-        3.0,
-    )
-    .unwrap();
-    let ray = ray([-0.3, 0.2, 0.35], [1.0, 0.3, 0.2]);
-    let t_max = 2.0;
-    let tau_d = integrate(
-        |t| grey.density(ray.at(t as f32)) as f64,
-        0.0,
-        t_max as f64,
-        1e-9,
-    )
-    .value;
+    let GridCase {
+        medium,
+        ray,
+        t_max,
+        tau_d,
+        ..
+    } = grid_case(sigma);
     let n = 100_000;
     let mut rng = Pcg64Mcg::new(500);
     let mut ratio = [MeanVariance::default(); 3];

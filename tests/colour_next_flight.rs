@@ -2,9 +2,11 @@
 //! on a homogeneous box and a linear ramp, and the closed form of an infinite piece. Fixed
 //! seeds; 4 sigma from the measured standard error.
 
+mod colour_support;
 mod stats_support;
 
-use glam::Vec3;
+use colour_support::tinted_ramp;
+
 use rand_pcg::Pcg64Mcg;
 use stats_support::{four_sigma, ray};
 use volumetrics::Aabb;
@@ -12,7 +14,7 @@ use volumetrics::colour::{
     ChromaticMedium, ChromaticNextFlightRatioTracking, ChromaticScale, ChromaticTransmittance, Rgb,
     Tinted,
 };
-use volumetrics::medium::{DensityScale, Homogeneous, Procedural};
+use volumetrics::medium::Homogeneous;
 use volumetrics::stats::{MeanVariance, z_test};
 
 /// `n` estimates per channel along `r` up to `t_max`.
@@ -77,16 +79,8 @@ fn next_flight_per_channel_closed_forms() {
         );
     }
 
-    let ramp = Procedural::new(
-        |p: Vec3| p.x,
-        Aabb::UNIT,
-        1.0,
-        DensityScale::new(0.0, 1.0).unwrap(),
-    )
-    .unwrap();
     let sigma_t = [0.3f64, 2.0, 6.0];
-    let scale = ChromaticScale::new(Rgb::ZERO, Rgb::new(0.3, 2.0, 6.0)).unwrap();
-    let ramp = Tinted::new(ramp, scale).unwrap();
+    let ramp = tinted_ramp(Rgb::new(0.3, 2.0, 6.0));
     let l = estimates(
         &ramp,
         &ray([-1.0, 0.5, 0.5], [1.0, 0.0, 0.0]),

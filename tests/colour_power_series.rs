@@ -9,7 +9,10 @@
 // Per-channel index loops read as the per-channel formulas do.
 #![allow(clippy::needless_range_loop)]
 
+mod colour_support;
 mod stats_support;
+
+use colour_support::{GridCase, grid_case, tinted_ramp};
 
 use glam::Vec3;
 use rand_pcg::Pcg64Mcg;
@@ -21,7 +24,7 @@ use volumetrics::colour::{
     ChromaticPowerSeriesCumulative, ChromaticScale, ChromaticSegment, ChromaticTransmittance, Rgb,
     RgbGrid, Tinted, scalar_lookups_x4,
 };
-use volumetrics::medium::{Coarseness, DensityScale, Grid, Homogeneous, Points4, Procedural};
+use volumetrics::medium::{Coarseness, DensityScale, Grid, Homogeneous, Points4};
 use volumetrics::stats::{MeanVariance, integrate, z_test};
 use volumetrics::transmittance::PowerSeriesCmf;
 use volumetrics::{Aabb, Medium, Ray};
@@ -205,16 +208,8 @@ fn series_homogeneous_per_channel() {
 /// sigma_t_c / 2`, `tau_bar = 6`.
 #[test]
 fn series_ramp_per_channel() {
-    let ramp = Procedural::new(
-        |p: Vec3| p.x,
-        Aabb::UNIT,
-        1.0,
-        DensityScale::new(0.0, 1.0).unwrap(),
-    )
-    .unwrap();
     let sigma_t = [0.3f64, 2.0, 6.0];
-    let scale = ChromaticScale::new(Rgb::ZERO, Rgb::new(0.3, 2.0, 6.0)).unwrap();
-    let ramp = Tinted::new(ramp, scale).unwrap();
+    let ramp = tinted_ramp(Rgb::new(0.3, 2.0, 6.0));
     let r = ray([-1.0, 0.5, 0.5], [1.0, 0.0, 0.0]);
     for (name, l) in estimates(&ramp, &r, 3.0, 6.0, 40_000, 3) {
         for c in 0..3 {
@@ -226,31 +221,14 @@ fn series_ramp_per_channel() {
 
 /// A 4^3 grid (2^3 majorant cells) as density, per-channel scales `sigma`: against
 /// `exp(-sigma_c tau_d)`, `tau_d` by adaptive quadrature of the trilinear density.
-fn grid_case(sigma: Rgb, n: usize, seed: u128) {
-    let grey = Grid::new(
-        [4, 4, 4],
-        (0..64).map(|i| ((i * 37) % 11) as f32 * 0.3).collect(),
-        Aabb::UNIT,
-        DensityScale::new(0.0, 1.0).unwrap(),
-    )
-    .unwrap()
-    .with_majorant_resolution([2, 2, 2])
-    .unwrap();
-    let medium = Tinted::with_max_density(
-        grey.clone(),
-        ChromaticScale::new(sigma * 0.3, sigma * 0.7).unwrap(),
-        3.0,
-    )
-    .unwrap();
-    let r = ray([-0.3, 0.2, 0.35], [1.0, 0.3, 0.2]);
-    let t_max = 2.0;
-    let tau_d = integrate(
-        |t| grey.density(r.at(t as f32)) as f64,
-        0.0,
-        t_max as f64,
-        1e-9,
-    )
-    .value;
+fn grid_series(sigma: Rgb, n: usize, seed: u128) {
+    let GridCase {
+        grey,
+        medium,
+        ray: r,
+        t_max,
+        tau_d,
+    } = grid_case(sigma);
     let rate = sigma.max_element() as f64;
     let tau_bar: f64 = grey
         .majorants(&r, 0.0, t_max)
@@ -266,15 +244,15 @@ fn grid_case(sigma: Rgb, n: usize, seed: u128) {
 
 #[test]
 fn series_grid_per_channel_scales() {
-    grid_case(Rgb::new(0.5, 2.0, 8.0), 40_000, 4);
+    grid_series(Rgb::new(0.5, 2.0, 8.0), 40_000, 4);
 }
 
 /// A channel exactly zero (estimates of mean `1`, spread only by the roulette past the
 /// common order), and channels `10^4` apart; finite, non-negative, within range.
 #[test]
 fn series_zero_channel_and_channels_far_apart() {
-    grid_case(Rgb::new(0.0, 1e-2, 1e2), 20_000, 5);
-    grid_case(Rgb::new(1e-3, 0.0, 10.0), 20_000, 6);
+    grid_series(Rgb::new(0.0, 1e-2, 1e2), 20_000, 5);
+    grid_series(Rgb::new(1e-3, 0.0, 10.0), 20_000, 6);
 }
 
 /// A three-channel grid (the envelope's pieces, minorant 0): against quadrature per channel.
