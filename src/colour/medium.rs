@@ -6,6 +6,31 @@ use crate::medium::{Coarseness, Coefficients, MajorantSegment, Medium, OpticalDe
 use glam::Vec3;
 use std::fmt;
 
+/// Inside an impl of [`Medium`] (pieces `MajorantSegment`) or [`ChromaticMedium`] (pieces
+/// `ChromaticSegment<C>`) that writes out `majorants_with` and `single_majorant_with`:
+/// `majorants` and `single_majorant` as those at [`Coarseness::FINEST`], so that each
+/// wrapper builds its iterator in one place.
+macro_rules! finest_majorants {
+    ($piece:ty) => {
+        #[inline(always)]
+        fn majorants(&self, ray: &$crate::Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
+            self.majorants_with(ray, t_min, t_max, $crate::medium::Coarseness::FINEST)
+        }
+
+        #[inline(always)]
+        fn single_majorant(
+            &self,
+            ray: &$crate::Ray,
+            t_min: f32,
+            t_max: f32,
+        ) -> Option<Option<$piece>> {
+            self.single_majorant_with(ray, t_min, t_max, $crate::medium::Coarseness::FINEST)
+        }
+    };
+}
+
+pub(super) use finest_majorants;
+
 /// Chromatic collision coefficients at a point: `mu_a` and `mu_s` per channel; `mu_t` is
 /// derived (`mu_a + mu_s`, lane-wise), never stored.
 ///
@@ -571,20 +596,7 @@ impl<M: Medium, C: Channels> ChromaticMedium<C> for Tinted<M, C> {
         C::splat_channels(self.medium.emission(p))
     }
 
-    #[inline(always)]
-    fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
-        self.majorants_with(ray, t_min, t_max, Coarseness::FINEST)
-    }
-
-    #[inline(always)]
-    fn single_majorant(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-    ) -> Option<Option<ChromaticSegment<C>>> {
-        self.single_majorant_with(ray, t_min, t_max, Coarseness::FINEST)
-    }
+    finest_majorants!(ChromaticSegment<C>);
 
     /// The grey medium's pieces at `coarseness` ([`Medium::majorants_with`]: a grid's
     /// pyramid), scaled per channel.
@@ -715,21 +727,7 @@ impl<C: Channels, M: ChromaticMedium<C>> Medium for ChannelView<M, C> {
         self.medium.coefficients(p).channel(self.channel)
     }
 
-    #[inline(always)]
-    fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
-        self.majorants_with(ray, t_min, t_max, Coarseness::FINEST)
-    }
-
-    /// The chromatic medium's single piece, if it knows it has one, in this channel.
-    #[inline(always)]
-    fn single_majorant(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-    ) -> Option<Option<MajorantSegment>> {
-        self.single_majorant_with(ray, t_min, t_max, Coarseness::FINEST)
-    }
+    finest_majorants!(MajorantSegment);
 
     /// The chromatic medium's pieces at `coarseness` ([`ChromaticMedium::majorants_with`]),
     /// in this channel: the grey view of a tinted grid with a pyramid walks the pyramid.

@@ -155,20 +155,7 @@ impl ChromaticMedium<Rgb> for RgbGrid {
         })
     }
 
-    #[inline(always)]
-    fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
-        self.majorants_with(ray, t_min, t_max, Coarseness::FINEST)
-    }
-
-    #[inline(always)]
-    fn single_majorant(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-    ) -> Option<Option<ChromaticSegment<Rgb>>> {
-        self.single_majorant_with(ray, t_min, t_max, Coarseness::FINEST)
-    }
+    super::medium::finest_majorants!(ChromaticSegment<Rgb>);
 
     /// The envelope's pieces at `coarseness` (its majorant grid's pyramid, when it has one).
     #[inline(always)]
