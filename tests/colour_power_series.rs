@@ -22,7 +22,7 @@ use volumetrics::canonical::ScaledMajorant;
 use volumetrics::colour::{
     ChannelView, ChromaticCoefficients, ChromaticMedium, ChromaticPowerSeriesCmf,
     ChromaticPowerSeriesCumulative, ChromaticScale, ChromaticSegment, ChromaticTransmittance, Rgb,
-    RgbGrid, Tinted, scalar_lookups_x4,
+    RgbGrid, Spectrum4, Tinted, scalar_lookups_x4,
 };
 use volumetrics::medium::{Coarseness, DensityScale, Grid, Homogeneous, Points4};
 use volumetrics::stats::{MeanVariance, integrate, z_test};
@@ -389,4 +389,38 @@ fn channel_view_forwards_coarseness() {
             .collect::<Vec<_>>(),
         vec![coarse[0].channel(2)]
     );
+}
+
+/// Four sampled wavelengths (`Spectrum4`) under a 2x majorant: both series per lane against
+/// `exp(-0.5 mu_c)`.
+#[test]
+fn series_spectrum4_per_channel() {
+    let mu = [0.1f64, 0.5, 2.0, 8.0];
+    let scale =
+        ChromaticScale::new(Spectrum4::ZERO, Spectrum4::from_array(mu.map(|m| m as f32))).unwrap();
+    let medium = Tinted::new(
+        ScaledMajorant::new(Homogeneous::bounded(0.0, 1.0, Aabb::UNIT).unwrap(), 2.0).unwrap(),
+        scale,
+    )
+    .unwrap();
+    let (r, t_max) = (ray([0.5, 0.5, -1.0], [0.0, 0.0, 1.0]), 1.5);
+    let mut rng = Pcg64Mcg::new(9);
+    let mut cmf = [MeanVariance::default(); 4];
+    let mut cumulative = [MeanVariance::default(); 4];
+    for _ in 0..20_000 {
+        let a: Spectrum4 =
+            ChromaticPowerSeriesCmf::default().transmittance(&medium, &r, t_max, &mut rng);
+        let b: Spectrum4 =
+            ChromaticPowerSeriesCumulative.transmittance(&medium, &r, t_max, &mut rng);
+        for c in 0..4 {
+            assert!(a[c] >= 0.0 && b[c] >= 0.0 && a.is_finite() && b.is_finite());
+            cmf[c].push(a[c] as f64);
+            cumulative[c].push(b[c] as f64);
+        }
+    }
+    for c in 0..4 {
+        let exact = (-0.5 * mu[c]).exp();
+        check(&cmf[c], exact, &format!("cmf, lane {c}"));
+        check(&cumulative[c], exact, &format!("cumulative, lane {c}"));
+    }
 }
