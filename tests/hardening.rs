@@ -168,6 +168,18 @@ fn overflowing_coefficient_sums_are_refused() {
         Grid::new([2, 1, 1], vec![0.0, f32::MAX / 2.0], Aabb::UNIT, half).err(),
         Some(GridError::Overflow)
     );
+    // Re-scaling a valid grid is checked as building it is (it was not: a majorant of
+    // `inf` from `Grid::with_scale`).
+    let dense = Grid::new([2, 1, 1], vec![1.0, 1e30], Aabb::UNIT, scale).unwrap();
+    let huge = DensityScale::new(0.0, 1e10).unwrap();
+    assert_eq!(
+        dense.clone().with_scale(huge).err(),
+        Some(GridError::Overflow)
+    );
+    let rescaled = dense
+        .with_scale(DensityScale::new(0.0, 1e5).unwrap())
+        .unwrap();
+    assert!(rescaled.majorant_grid().max_majorant().is_finite());
     assert_eq!(
         ExponentialFog::new(f32::MAX, 0.0, 0.5, 0.0, 1.0),
         Err(ExponentialFogError::Overflow)

@@ -84,7 +84,7 @@ fn with_bounds_and_with_scale_equal_a_grid_built_there() {
     let cloud = scenes::smooth_cloud(12);
     let bounds = Aabb::new(Vec3::new(-0.5, 0.0, 0.25), Vec3::new(2.5, 1.5, 2.0)).unwrap();
     let scale = DensityScale::from_extinction_albedo(7.0, 0.8).unwrap();
-    let moved = cloud.clone().with_bounds(bounds).with_scale(scale);
+    let moved = cloud.clone().with_bounds(bounds).with_scale(scale).unwrap();
     let built = Grid::new(cloud.resolution(), cloud.voxels().to_vec(), bounds, scale).unwrap();
     for p in points() {
         assert_eq!(moved.coefficients(p), built.coefficients(p), "at {p}");

@@ -134,7 +134,9 @@ fn homogeneous_box_returns_the_sky() {
 #[test]
 fn grid_cloud_returns_the_sky() {
     // The smooth cloud with albedo 1 and a peak extinction of 20, under its 16^3 majorants.
-    let cloud = scenes::smooth_cloud(24).with_scale(DensityScale::new(0.0, 20.0).unwrap());
+    let cloud = scenes::smooth_cloud(24)
+        .with_scale(DensityScale::new(0.0, 20.0).unwrap())
+        .unwrap();
     run("grid cloud", &cloud);
 }
 
@@ -142,6 +144,7 @@ fn grid_cloud_returns_the_sky() {
 fn grid_cloud_returns_the_sky_under_one_global_majorant() {
     let cloud = scenes::smooth_cloud(24)
         .with_scale(DensityScale::new(0.0, 20.0).unwrap())
+        .unwrap()
         .with_majorant_resolution([1, 1, 1])
         .unwrap();
     run("grid cloud, global majorant", &cloud);

@@ -13,7 +13,9 @@ use volumetrics::transmittance::TransmittanceEstimator;
 use volumetrics::{Medium, Ray, scenes};
 
 fn check(to_world: Affine3A) {
-    let cloud = scenes::smooth_cloud(24).with_scale(DensityScale::new(0.0, 8.0).unwrap());
+    let cloud = scenes::smooth_cloud(24)
+        .with_scale(DensityScale::new(0.0, 8.0).unwrap())
+        .unwrap();
     let placed = Transformed::new(&cloud, to_world).unwrap();
     let local_from_world = to_world.inverse();
     // A world ray that is, in the grid's frame, a ray through the cloud below its core.

@@ -187,6 +187,23 @@ fn lerp(a: f32, b: f32, f: f32) -> f32 {
     a + f * (b - a)
 }
 
+/// The largest of `voxels` (`0` for none).
+pub(crate) fn densest(voxels: &[f32]) -> f32 {
+    voxels.iter().fold(0.0f32, |m, &d| m.max(d))
+}
+
+/// [`GridError::Overflow`] where the largest majorant a cell can hold overflows f32: `mu_t`
+/// at the densest voxel, widened as the trilinear bounds are (three ulps of density),
+/// through the lookup's [`DensityScale`] arithmetic. Every grid constructor and
+/// `with_scale` checks it.
+pub(crate) fn check_overflow(scale: DensityScale, densest: f32) -> Result<(), GridError> {
+    if scale.mu_t_at(ulps_up(densest, 3)).is_finite() {
+        Ok(())
+    } else {
+        Err(GridError::Overflow)
+    }
+}
+
 /// The voxel count `nx * ny * nz`, checked.
 pub(crate) fn voxel_count(resolution: [usize; 3]) -> Result<usize, GridError> {
     if resolution.contains(&0) {
@@ -224,12 +241,7 @@ impl Grid {
         if let Some(index) = voxels.iter().position(|d| !(d.is_finite() && *d >= 0.0)) {
             return Err(GridError::InvalidDensity { index });
         }
-        // The largest majorant a cell can hold: the densest voxel, widened as the trilinear
-        // bounds are, through the lookup's arithmetic.
-        let densest = voxels.iter().fold(0.0f32, |m, &d| m.max(d));
-        if !scale.mu_t_at(ulps_up(densest, 3)).is_finite() {
-            return Err(GridError::Overflow);
-        }
+        check_overflow(scale, densest(&voxels))?;
         let n = Vec3::new(
             resolution[0] as f32,
             resolution[1] as f32,
@@ -314,7 +326,8 @@ impl Grid {
     }
 
     /// The same voxels with another density-to-coefficient scale (the majorant grid rebuilt
-    /// at its resolution).
+    /// at its resolution). Fails with [`GridError::Overflow`] where `mu_t` at the largest
+    /// density would, as [`Grid::new`] does.
     ///
     /// ```
     /// use glam::Vec3;
@@ -323,13 +336,15 @@ impl Grid {
     ///
     /// let grid = Grid::new([1, 1, 1], vec![2.0], Aabb::UNIT, DensityScale::new(0.0, 1.0).unwrap())
     ///     .unwrap()
-    ///     .with_scale(DensityScale::from_extinction_albedo(10.0, 0.5).unwrap());
+    ///     .with_scale(DensityScale::from_extinction_albedo(10.0, 0.5).unwrap())
+    ///     .unwrap();
     /// assert_eq!(grid.coefficients(Vec3::splat(0.5)).mu_t(), 20.0);
     /// ```
-    pub fn with_scale(mut self, scale: DensityScale) -> Self {
+    pub fn with_scale(mut self, scale: DensityScale) -> Result<Self, GridError> {
+        check_overflow(scale, densest(&self.voxels))?;
         self.scale = scale;
         self.majorants = MajorantGrid::build(&self, self.majorants.resolution());
-        self
+        Ok(self)
     }
 
     fn set_interpolation(&mut self, interpolation: Interpolation) {

@@ -4,6 +4,7 @@ use super::MajorantSegment;
 use super::grid::{FAST_AXIS_LIMIT, Grid, Interpolation, float_floor, float_int, voxel_count};
 use super::majorant_tree::{Coarseness, MajorantTree, TreeWalk};
 use super::voxel_blocks::{VoxelBlocks, cell_bounds};
+use super::voxel_faces::{FaceRule, Geometric, Snapped, VoxelFaces};
 use crate::{Aabb, Ray};
 use glam::{Vec3, Vec3A};
 use std::fmt;
@@ -32,9 +33,18 @@ pub struct CellBound {
 ///   covered (the range is unchanged when `n` is a multiple of `m`), and wider by four times
 ///   what rounding can move a lookup's index (negligible near the origin; several voxels for
 ///   a box a few ulps across far from it);
-/// - nearest: the voxels the cell overlaps, `floor(c0 n) ..= ceil(c1 n) - 1`; at voxel
-///   resolution (`m = n`) every piece is constant (`minorant == majorant`), which regular
-///   tracking needs.
+/// - nearest: the voxels the cell overlaps, `floor(c0 n) ..= ceil(c1 n) - 1`, with no
+///   margin: at voxel resolution (`m = n`) every piece is constant (`minorant ==
+///   majorant`), which regular tracking needs. Instead of a margin, the walks (flat and
+///   pyramid) place every interior face crossing at the f32 distance where the lookup's
+///   own voxel index leaves the cell's voxels (`VoxelFaces`, in `voxel_faces.rs`): every
+///   lookup in a piece reads a voxel of the piece's cell, by construction, in any box at any
+///   distance from the origin, for [`Grid`] and [`SparseGrid`](super::SparseGrid) alike.
+///   Regular tracking on a nearest grid at voxel resolution is then exact to f32 (no lookup;
+///   `tau` summed over pieces that end where the lookups change voxel). Not covered: a
+///   nearest grid inside a [`Transformed`](super::Transformed), whose lookups map each world
+///   point to the local frame while its pieces come from the local ray, a few ulps apart at
+///   piece ends.
 ///
 /// Trilinear bounds over non-constant cells are widened by three ulps of density (each of
 /// the three nested `a + f (b - a)` may round one ulp past its end values), and `mu_t`
@@ -91,6 +101,9 @@ pub struct MajorantGrid {
     tree: MajorantTree,
     /// Whether [`MajorantGrid::along_with`] uses the pyramid (else it is the flat DDA).
     hierarchical: bool,
+    /// A nearest grid's lookup index map: the walks put piece ends where the lookup's voxel
+    /// index crosses cell faces ([`VoxelFaces`]); `None` for trilinear grids.
+    faces: Option<VoxelFaces>,
 }
 
 /// Why a [`MajorantGrid`] could not be built.
@@ -237,6 +250,7 @@ impl MajorantGrid {
             fast: false,
             tree: MajorantTree::new(&[CellBound::default()], [1; 3], Aabb::UNIT),
             hierarchical: true,
+            faces: None,
         }
     }
 
@@ -268,6 +282,7 @@ impl MajorantGrid {
             fast: resolution.iter().all(|&m| m <= FAST_AXIS_LIMIT),
             tree,
             hierarchical: true,
+            faces: VoxelFaces::new(grid.interpolation(), grid.resolution(), bounds, resolution),
         }
     }
 
@@ -332,7 +347,10 @@ impl MajorantGrid {
             };
         }
         GridMajorants {
-            pieces: Pieces::Dda(self.dda(ray, t0, t1)),
+            pieces: match &self.faces {
+                None => Pieces::Dda(self.dda(ray, t0, t1, Geometric)),
+                Some(faces) => Pieces::Snapped(self.dda(ray, t0, t1, faces.along(ray))),
+            },
         }
     }
 
@@ -391,7 +409,12 @@ impl MajorantGrid {
             };
         }
         GridMajorants {
-            pieces: Pieces::Tree(self.tree.walk(ray, t0, t1, coarseness)),
+            pieces: match &self.faces {
+                None => Pieces::Tree(self.tree.walk(ray, t0, t1, coarseness, Geometric)),
+                Some(faces) => {
+                    Pieces::SnappedTree(self.tree.walk(ray, t0, t1, coarseness, faces.along(ray)))
+                }
+            },
         }
     }
 
@@ -424,8 +447,9 @@ impl MajorantGrid {
         )
     }
 
-    /// The DDA walk over the cells from the clipped start `t0` to `t1` (more than one cell).
-    fn dda(&self, ray: &Ray, t0: f32, t1: f32) -> Dda<'_> {
+    /// The DDA walk over the cells from the clipped start `t0` to `t1` (more than one cell),
+    /// its faces placed by `rule`.
+    fn dda<R: FaceRule>(&self, ray: &Ray, t0: f32, t1: f32, rule: R) -> Dda<'_, R> {
         let mut walk = Dda {
             cells: &self.cells,
             index: 0,
@@ -438,11 +462,15 @@ impl MajorantGrid {
             t: t0,
             t_end: t1,
             done: false,
+            rule,
         };
         if self.fast {
             self.set_up_lanes(&mut walk, ray, t0);
         } else {
             self.set_up_axes(&mut walk, ray, t0);
+        }
+        if R::SNAPS {
+            walk.snap_start(self.strides);
         }
         walk
     }
@@ -451,7 +479,7 @@ impl MajorantGrid {
     /// for axes of at most `2^22` cells: the same IEEE operations as
     /// [`MajorantGrid::set_up_axes`], the cell index by the float floor.
     #[inline(always)]
-    fn set_up_lanes(&self, walk: &mut Dda<'_>, ray: &Ray, t0: f32) {
+    fn set_up_lanes<R: FaceRule>(&self, walk: &mut Dda<'_, R>, ray: &Ray, t0: f32) {
         let scale = Vec3A::from(self.to_cell_scale);
         let g0 = Vec3A::from(ray.at(t0)) * scale + Vec3A::from(self.to_cell_offset);
         let gd = Vec3A::from(ray.direction()) * scale;
@@ -485,7 +513,7 @@ impl MajorantGrid {
     }
 
     /// The DDA set-up of [`MajorantGrid::along`] at the clipped start `t0`, axis by axis.
-    fn set_up_axes(&self, walk: &mut Dda<'_>, ray: &Ray, t0: f32) {
+    fn set_up_axes<R: FaceRule>(&self, walk: &mut Dda<'_, R>, ray: &Ray, t0: f32) {
         let g0 = (ray.at(t0) * self.to_cell_scale + self.to_cell_offset).to_array();
         let gd = (ray.direction() * self.to_cell_scale).to_array();
         for a in 0..3 {
@@ -536,13 +564,16 @@ pub struct GridMajorants<'a> {
 enum Pieces<'a> {
     Done,
     One(MajorantSegment),
-    Dda(Dda<'a>),
-    Tree(TreeWalk<'a>),
+    Dda(Dda<'a, Geometric>),
+    Tree(TreeWalk<'a, Geometric>),
+    /// A nearest grid's walks, piece ends where the lookup's voxel index changes.
+    Snapped(Dda<'a, Snapped<'a>>),
+    SnappedTree(TreeWalk<'a, Snapped<'a>>),
 }
 
-/// The 3D DDA state over a grid of more than one cell.
+/// The 3D DDA state over a grid of more than one cell, its faces placed by a [`FaceRule`].
 #[derive(Clone)]
-struct Dda<'a> {
+struct Dda<'a, R> {
     cells: &'a [CellBound],
     /// Linear index of the current cell.
     index: usize,
@@ -561,9 +592,10 @@ struct Dda<'a> {
     /// End of the clipped segment.
     t_end: f32,
     done: bool,
+    rule: R,
 }
 
-impl fmt::Debug for Dda<'_> {
+impl<R> fmt::Debug for Dda<'_, R> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Dda")
             .field("cell", &self.cell)
@@ -574,7 +606,34 @@ impl fmt::Debug for Dda<'_> {
     }
 }
 
-impl Dda<'_> {
+impl<R: FaceRule> Dda<'_, R> {
+    /// The rule's distance of the next face crossing on axis `a` from the current cell.
+    #[inline(always)]
+    fn next_face(&self, a: usize) -> f32 {
+        let (k, up) = if self.step[a] > 0 {
+            (self.cell[a] + 1, true)
+        } else {
+            (self.cell[a], false)
+        };
+        self.rule.face(a, k, up, self.t, self.t_end)
+    }
+
+    /// Place the walk's first cell and face crossings by the rule (`strides`: the grid's
+    /// linear-index strides).
+    fn snap_start(&mut self, strides: [i32; 3]) {
+        for a in 0..3 {
+            let old = self.cell[a];
+            let cell = self.rule.cell(a, old as usize, self.t) as i32;
+            self.cell[a] = cell;
+            self.index = self
+                .index
+                .wrapping_add_signed(((cell - old) * strides[a]) as isize);
+            if self.step[a] != 0 {
+                self.t_next[a] = self.next_face(a);
+            }
+        }
+    }
+
     /// Move to the next cell along the ray (Amanatides, Woo 1987): step the axis whose face
     /// comes first; `t` becomes the crossing distance, or `t_end` when the walk is over.
     #[inline]
@@ -597,7 +656,11 @@ impl Dda<'_> {
         }
         self.t = self.t.max(n[a]);
         self.index = self.index.wrapping_add_signed(self.stride[a] as isize);
-        self.t_next[a] += self.t_delta[a];
+        self.t_next[a] = if R::SNAPS {
+            self.next_face(a)
+        } else {
+            self.t_next[a] + self.t_delta[a]
+        };
     }
 }
 
@@ -615,11 +678,13 @@ impl Iterator for GridMajorants<'_> {
             }
             Pieces::Dda(dda) => dda.next_piece(),
             Pieces::Tree(tree) => tree.next_piece(),
+            Pieces::Snapped(dda) => dda.next_piece(),
+            Pieces::SnappedTree(tree) => tree.next_piece(),
         }
     }
 }
 
-impl Dda<'_> {
+impl<R: FaceRule> Dda<'_, R> {
     /// The next run of equal cells with a non-zero majorant.
     #[inline]
     fn next_piece(&mut self) -> Option<MajorantSegment> {
@@ -652,7 +717,7 @@ mod tests {
     use crate::random::uniform;
 
     /// The walk state a set-up leaves, field by field (floats by their bits).
-    fn state(w: &Dda<'_>) -> impl PartialEq + fmt::Debug {
+    fn state(w: &Dda<'_, Geometric>) -> impl PartialEq + fmt::Debug {
         let bits = |v: [f32; 3]| v.map(f32::to_bits);
         (
             (w.index, w.cell, w.step, w.limit, w.stride),

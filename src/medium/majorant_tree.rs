@@ -4,6 +4,7 @@
 
 use super::MajorantSegment;
 use super::majorant_grid::CellBound;
+use super::voxel_faces::FaceRule;
 use crate::{Aabb, Ray};
 use glam::Vec3;
 use std::fmt;
@@ -339,8 +340,15 @@ impl MajorantTree {
     }
 
     /// The pieces along `ray` over the clipped `[t0, t1]` (`t0 < t1`, inside the box), at
-    /// `coarseness`.
-    pub(crate) fn walk(&self, ray: &Ray, t0: f32, t1: f32, coarseness: Coarseness) -> TreeWalk<'_> {
+    /// `coarseness`, its faces placed by `rule`.
+    pub(crate) fn walk<R: FaceRule>(
+        &self,
+        ray: &Ray,
+        t0: f32,
+        t1: f32,
+        coarseness: Coarseness,
+        rule: R,
+    ) -> TreeWalk<'_, R> {
         let g0 = (ray.at(t0) * self.to_cell_scale + self.to_cell_offset).to_array();
         let gd = (ray.direction() * self.to_cell_scale).to_array();
         let top = self.levels.len() - 1;
@@ -358,15 +366,16 @@ impl MajorantTree {
             t_end: t1,
             tolerance: coarseness.0,
             done: false,
+            rule,
         };
         walk.set_exits();
         walk
     }
 }
 
-/// The hierarchical DDA over a [`MajorantTree`].
+/// The hierarchical DDA over a [`MajorantTree`], its faces placed by a [`FaceRule`].
 #[derive(Clone)]
-pub(crate) struct TreeWalk<'a> {
+pub(crate) struct TreeWalk<'a, R> {
     tree: &'a MajorantTree,
     /// The fine cell coordinate of the ray at `t0`.
     g0: [f32; 3],
@@ -387,9 +396,10 @@ pub(crate) struct TreeWalk<'a> {
     t_end: f32,
     tolerance: f32,
     done: bool,
+    rule: R,
 }
 
-impl fmt::Debug for TreeWalk<'_> {
+impl<R> fmt::Debug for TreeWalk<'_, R> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("TreeWalk")
             .field("level", &self.level)
@@ -400,11 +410,16 @@ impl fmt::Debug for TreeWalk<'_> {
     }
 }
 
-impl TreeWalk<'_> {
-    /// The distance at which the ray crosses the fine face plane `k` of axis `a`.
+impl<R: FaceRule> TreeWalk<'_, R> {
+    /// The distance at which the ray crosses the fine face plane `k` of axis `a` moving
+    /// `up` or down: geometric, or the rule's.
     #[inline(always)]
-    fn face(&self, a: usize, k: i32) -> f32 {
-        self.t0 + (k as f32 - self.g0[a]) * self.inv[a]
+    fn face(&self, a: usize, k: i32, up: bool) -> f32 {
+        if R::SNAPS {
+            self.rule.face(a, k, up, self.t, self.t_end)
+        } else {
+            self.t0 + (k as f32 - self.g0[a]) * self.inv[a]
+        }
     }
 
     /// The far-face distance of the current node on axis `a`.
@@ -414,8 +429,9 @@ impl TreeWalk<'_> {
             1 => self.face(
                 a,
                 ((self.c[a] + 1) << self.level).min(self.tree.resolution[a]),
+                true,
             ),
-            -1 => self.face(a, self.c[a] << self.level),
+            -1 => self.face(a, self.c[a] << self.level, false),
             _ => f32::INFINITY,
         }
     }
@@ -448,7 +464,12 @@ impl TreeWalk<'_> {
             };
             // `as` truncates and saturates (NaN to 0): below 0 it may differ from the floor,
             // but the clamp (to at least 0) takes both to the same cell.
-            (g as i32).clamp(lo, hi)
+            let cell = (g as i32).clamp(lo, hi);
+            if R::SNAPS {
+                (self.rule.cell(a, cell as usize, self.t) as i32).clamp(lo, hi)
+            } else {
+                cell
+            }
         });
         let bound = loop {
             self.level -= 1;

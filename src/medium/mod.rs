@@ -25,6 +25,7 @@ mod stochastic_majorant;
 mod transformed;
 mod vol;
 mod voxel_blocks;
+mod voxel_faces;
 
 pub use coefficients::Coefficients;
 pub use density_scale::{DensityScale, DensityScaleError};

@@ -4,8 +4,7 @@
 mod bricks;
 mod vol;
 
-use super::grid::{blend, continuous_index, index_map};
-use super::majorant_grid::ulps_up;
+use super::grid::{blend, check_overflow, continuous_index, densest, index_map};
 use super::voxel_blocks::{Range, VoxelBlocks};
 use super::{
     Coarseness, Coefficients, DensityScale, Grid, GridError, GridMajorants, Interpolation,
@@ -194,9 +193,7 @@ impl SparseGrid {
         bounds: Aabb,
         scale: DensityScale,
     ) -> Result<Self, GridError> {
-        if !scale.mu_t_at(ulps_up(densest, 3)).is_finite() {
-            return Err(GridError::Overflow);
-        }
+        check_overflow(scale, densest)?;
         let majorant_resolution = resolution.map(|n| n.min(Self::DEFAULT_MAJORANT_RESOLUTION));
         let mut grid = Self {
             bricks,
@@ -246,10 +243,7 @@ impl SparseGrid {
     /// The same voxels with another density-to-coefficient scale (the majorant grid rebuilt).
     /// Fails with [`GridError::Overflow`] where `mu_t` at the largest density would.
     pub fn with_scale(mut self, scale: DensityScale) -> Result<Self, GridError> {
-        let densest = self.bricks.voxels.iter().fold(0.0f32, |m, &d| m.max(d));
-        if !scale.mu_t_at(ulps_up(densest, 3)).is_finite() {
-            return Err(GridError::Overflow);
-        }
+        check_overflow(scale, densest(&self.bricks.voxels))?;
         self.scale = scale;
         Ok(self.rebuild_majorants())
     }
