@@ -2,9 +2,14 @@
 //! to 1e30, thin, huge and far boxes, spiky and subnormal grids, fog), random rays (far,
 //! grazing, on faces, edges and corners, axis-parallel with signed zeros) and every `t_max`
 //! class (NaN, negative, -0, 0, tiny, ordinary, huge, infinite), run through every estimator
-//! and sampler under a per-case lookup budget. Asserted: no panic, no NaN, the documented
-//! ranges (delta in {0, 1}; analytic, ratio, residual with the minorant control and regular
-//! tracking in [0, 1]; the rest >= 0 where the majorant bounds), collisions inside
+//! and sampler under a per-case lookup budget. Every public medium is drawn: homogeneous
+//! (bounded and not), procedural, dense and sparse grids (trilinear and nearest, majorant
+//! grids from one cell to voxel resolution, their pyramids walked at an intermediate
+//! coarseness too), grids placed by a random affine map (`Transformed`), exponential fog,
+//! and a `StochasticMajorant` over a procedural medium. Asserted: no panic, no NaN, the
+//! documented ranges (delta in {0, 1}; analytic, ratio, residual with the minorant control
+//! and regular tracking in [0, 1]; the rest >= 0 where the majorant bounds; only finiteness
+//! under the stochastic majorant, which need not bound), collisions inside
 //! `[0, t_max]`, escapes of weight 0 or 1 for delta flights, and termination (the suite
 //! ends; each case's lookups stay under the budget). Deterministic: each case's generator is
 //! seeded from the suite's seed and the case number, so the outcomes do not depend on the
@@ -19,7 +24,8 @@ use volumetrics::distance::{
     WeightedDeltaTracking,
 };
 use volumetrics::medium::{
-    DensityScale, ExponentialFog, Grid, Homogeneous, Medium, OpticalDepth, Procedural,
+    Coarseness, DensityScale, ExponentialFog, Grid, Homogeneous, Interpolation, Medium,
+    OpticalDepth, Procedural, SparseGrid, StochasticMajorant, Transformed,
 };
 use volumetrics::random::uniform;
 use volumetrics::transmittance::{
@@ -159,6 +165,16 @@ fn random_t_max(rng: &mut Pcg64Mcg) -> f32 {
     }
 }
 
+/// What the checks may assume of a medium's majorants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Bounds {
+    /// They bound `mu_t`: the documented ranges hold.
+    Bounding,
+    /// They may not (a `StochasticMajorant`): estimates need only be finite.
+    Guessed,
+}
+
+#[allow(clippy::too_many_arguments)]
 fn check_transmittance<M: Medium>(
     name: &str,
     medium: &M,
@@ -166,12 +182,15 @@ fn check_transmittance<M: Medium>(
     t_max: f32,
     rng: &mut Pcg64Mcg,
     in_unit: bool,
+    bounds: Bounds,
     f: impl Fn(&M, &Ray, f32, &mut Pcg64Mcg) -> f32,
 ) {
     for _ in 0..3 {
         let t = f(medium, ray, t_max, rng);
         assert!(!t.is_nan(), "{name}: NaN on {ray:?}, t_max {t_max}");
-        if in_unit {
+        if bounds == Bounds::Guessed {
+            assert!(t.is_finite(), "{name}: {t} on {ray:?}, t_max {t_max}");
+        } else if in_unit {
             assert!(
                 (0.0..=1.0).contains(&t),
                 "{name}: {t} outside [0, 1] on {ray:?} {t_max}"
@@ -223,6 +242,7 @@ fn torture<M: Medium>(
     ray: &Ray,
     t_max: f32,
     rng: &mut Pcg64Mcg,
+    bounds: Bounds,
 ) -> u64 {
     let before = medium.counts().lookups;
     let tr = |name: &'static str, rng: &mut Pcg64Mcg, in_unit: bool, e: &Estimate<M>| {
@@ -234,6 +254,7 @@ fn torture<M: Medium>(
                 t_max,
                 rng,
                 in_unit,
+                bounds,
                 e,
             )
         });
@@ -245,6 +266,17 @@ fn torture<M: Medium>(
     });
     tr("ratio", rng, true, &|m, r, t, g| {
         RatioTracking::default().transmittance(m, r, t, g)
+    });
+    // The majorant pyramid's hierarchical walk (the defaults take its root or its cells).
+    tr("ratio, balanced pieces", rng, true, &|m, r, t, g| {
+        RatioTracking::default()
+            .with_coarseness(Coarseness::BALANCED)
+            .transmittance(m, r, t, g)
+    });
+    tr("residual, balanced pieces", rng, true, &|m, r, t, g| {
+        ResidualRatioTracking::default()
+            .with_coarseness(Coarseness::BALANCED)
+            .transmittance(m, r, t, g)
     });
     tr("ratio, no roulette", rng, true, &|m, r, t, g| {
         RatioTracking::without_roulette().transmittance(m, r, t, g)
@@ -352,7 +384,7 @@ fn torture_analytic<M: OpticalDepth>(
 /// What one case was: its medium kind, its `t_max`, and the lookups it made.
 #[derive(Clone, Copy, Debug)]
 pub struct CaseInfo {
-    /// `homogeneous`, `procedural`, `grid` or `fog`.
+    /// One of [`KINDS`].
     pub kind: &'static str,
     /// The case's `t_max`.
     pub t_max: f32,
@@ -361,7 +393,79 @@ pub struct CaseInfo {
 }
 
 /// The medium kinds, in the order cases cycle through them.
-pub const KINDS: [&str; 4] = ["homogeneous", "procedural", "grid", "fog"];
+pub const KINDS: [&str; 8] = [
+    "homogeneous",
+    "procedural",
+    "grid",
+    "fog",
+    "nearest grid",
+    "sparse grid",
+    "transformed grid",
+    "stochastic majorant",
+];
+
+/// Random voxels: vacuum, subnormal, spiky (`1e-10` to `1e10`) or ordinary.
+fn random_voxels(rng: &mut Pcg64Mcg, n: usize) -> Vec<f32> {
+    (0..n * n * n)
+        .map(|_| match pick(rng, 0, 4) {
+            0 => 0.0,
+            1 => f32::from_bits(pick(rng, 1, 0x0080_0000) as u32),
+            2 => log_uniform(rng, 1e-10, 1e10),
+            _ => uniform(rng),
+        })
+        .collect()
+}
+
+/// A random `n^3` grid (`n` in `1..=max_n`) in `b` with the given interpolation, under a
+/// random majorant resolution from one cell to the voxels' own; `None` where refused.
+fn random_grid(
+    rng: &mut Pcg64Mcg,
+    b: Aabb,
+    max_n: u64,
+    interpolation: Interpolation,
+) -> Option<Grid> {
+    let n = pick(rng, 1, max_n + 1) as usize;
+    let voxels = random_voxels(rng, n);
+    let scale = DensityScale::new(uniform(rng), log_uniform(rng, 1e-3, 1e3)).ok()?;
+    let grid = Grid::new([n; 3], voxels, b, scale)
+        .ok()?
+        .with_interpolation(interpolation);
+    let m = pick(rng, 1, n as u64 + 1) as usize;
+    grid.with_majorant_resolution([m; 3]).ok()
+}
+
+/// A random invertible affine map: scale `1e-3` to `1e3` per axis, a rotation, sometimes a
+/// shear, a translation up to `1e6`.
+fn random_affine(rng: &mut Pcg64Mcg) -> glam::Affine3A {
+    use glam::{Affine3A, Quat};
+    let scale = Vec3::new(
+        log_uniform(rng, 1e-3, 1e3),
+        log_uniform(rng, 1e-3, 1e3),
+        log_uniform(rng, 1e-3, 1e3),
+    );
+    let axis = Vec3::new(uniform(rng), uniform(rng), uniform(rng)) * 2.0 - 1.0;
+    let rotation =
+        Quat::from_axis_angle(axis.try_normalize().unwrap_or(Vec3::Z), 7.0 * uniform(rng));
+    let translation = match pick(rng, 0, 3) {
+        0 => Vec3::ZERO,
+        1 => Vec3::splat(log_uniform(rng, 1.0, 1e6)),
+        _ => Vec3::new(uniform(rng), uniform(rng), uniform(rng)) * 10.0,
+    };
+    let mut map = Affine3A::from_scale_rotation_translation(scale, rotation, translation);
+    if pick(rng, 0, 3) == 0 {
+        map.matrix3.y_axis += map.matrix3.x_axis * (uniform(rng) * 2.0 - 1.0);
+    }
+    map
+}
+
+/// A random interpolation.
+fn random_interpolation(rng: &mut Pcg64Mcg) -> Interpolation {
+    if pick(rng, 0, 2) == 0 {
+        Interpolation::Trilinear
+    } else {
+        Interpolation::Nearest
+    }
+}
 
 /// Case number `case`: draws its medium, ray and `t_max` from `rng` (the case's own,
 /// [`runner::case_rng`]) and runs every
@@ -372,8 +476,8 @@ pub fn run_case(case: usize, rng: &mut Pcg64Mcg) -> Option<CaseInfo> {
     let ray = random_ray(rng, b);
     let t_max = random_t_max(rng);
     let label = format!("case {case}");
-    let kind = KINDS[case % 4];
-    let lookups = match case % 4 {
+    let kind = KINDS[case % KINDS.len()];
+    let lookups = match case % KINDS.len() {
         0 => {
             let (a, s) = (random_coefficient(rng), random_coefficient(rng));
             let m = if pick(rng, 0, 4) == 0 {
@@ -383,38 +487,129 @@ pub fn run_case(case: usize, rng: &mut Pcg64Mcg) -> Option<CaseInfo> {
             }
             .ok()?;
             torture_analytic(&label, &m, &ray, t_max, rng);
-            torture(&label, kind, &Counting::new(m), &ray, t_max, rng)
+            torture(
+                &label,
+                kind,
+                &Counting::new(m),
+                &ray,
+                t_max,
+                rng,
+                Bounds::Bounding,
+            )
         }
         1 => {
-            let scale = DensityScale::new(random_coefficient(rng), random_coefficient(rng)).ok()?;
-            let max = log_uniform(rng, 1e-20, 1e20);
-            let value = max * uniform(rng);
-            let m = Procedural::new(move |_| value, b, max, scale).ok()?;
-            torture(&label, kind, &Counting::new(m), &ray, t_max, rng)
+            let m = random_procedural(rng, b)?;
+            torture(
+                &label,
+                kind,
+                &Counting::new(m),
+                &ray,
+                t_max,
+                rng,
+                Bounds::Bounding,
+            )
         }
         2 => {
-            let n = pick(rng, 1, 5) as usize;
-            let voxels: Vec<f32> = (0..n * n * n)
-                .map(|_| match pick(rng, 0, 4) {
-                    0 => 0.0,
-                    1 => f32::from_bits(pick(rng, 1, 0x0080_0000) as u32),
-                    2 => log_uniform(rng, 1e-10, 1e10),
-                    _ => uniform(rng),
-                })
-                .collect();
-            let scale = DensityScale::new(uniform(rng), log_uniform(rng, 1e-3, 1e3)).ok()?;
-            let grid = Grid::new([n; 3], voxels, b, scale).ok()?;
-            let m = pick(rng, 1, n as u64 + 1) as usize;
-            let grid = grid.with_majorant_resolution([m; 3]).ok()?;
-            torture(&label, kind, &Counting::new(grid), &ray, t_max, rng)
+            let grid = random_grid(rng, b, 4, Interpolation::Trilinear)?;
+            torture(
+                &label,
+                kind,
+                &Counting::new(grid),
+                &ray,
+                t_max,
+                rng,
+                Bounds::Bounding,
+            )
         }
-        _ => {
+        3 => {
             let a = log_uniform(rng, 1e-6, 1e3);
             let falloff = (uniform(rng) * 2.0 - 1.0) * log_uniform(rng, 1e-3, 10.0);
             let (h0, h1) = (b.min().y, b.max().y);
             let fog = ExponentialFog::new(a, falloff, uniform(rng), h0, h1).ok()?;
             torture_analytic(&label, &fog, &ray, t_max, rng);
-            torture(&label, kind, &Counting::new(fog), &ray, t_max, rng)
+            torture(
+                &label,
+                kind,
+                &Counting::new(fog),
+                &ray,
+                t_max,
+                rng,
+                Bounds::Bounding,
+            )
+        }
+        4 => {
+            let grid = random_grid(rng, b, 6, Interpolation::Nearest)?;
+            torture(
+                &label,
+                kind,
+                &Counting::new(grid),
+                &ray,
+                t_max,
+                rng,
+                Bounds::Bounding,
+            )
+        }
+        5 => {
+            let interpolation = random_interpolation(rng);
+            let dense = random_grid(rng, b, 12, interpolation)?;
+            let m = dense.majorant_grid().resolution();
+            let sparse = SparseGrid::from_dense(&dense)
+                .with_majorant_resolution(m)
+                .ok()?;
+            torture(
+                &label,
+                kind,
+                &Counting::new(sparse),
+                &ray,
+                t_max,
+                rng,
+                Bounds::Bounding,
+            )
+        }
+        6 => {
+            // The grid in the unit box, placed by a random map; the ray aimed at the placed
+            // box's corners, faces and edges as at any other box.
+            let interpolation = random_interpolation(rng);
+            let grid = random_grid(rng, Aabb::UNIT, 4, interpolation)?;
+            let map = random_affine(rng);
+            let placed = Transformed::new(grid, map).ok()?;
+            let world = Aabb::new(
+                map.transform_point3(Vec3::ZERO)
+                    .min(map.transform_point3(Vec3::ONE)),
+                map.transform_point3(Vec3::ZERO)
+                    .max(map.transform_point3(Vec3::ONE)),
+            )
+            .unwrap_or(b);
+            let ray = random_ray(rng, world);
+            torture(
+                &label,
+                kind,
+                &Counting::new(placed),
+                &ray,
+                t_max,
+                rng,
+                Bounds::Bounding,
+            )
+        }
+        _ => {
+            let m = random_procedural(rng, b)?;
+            let samples = pick(rng, 1, 9) as u32;
+            let guessed = StochasticMajorant::new(
+                m,
+                samples,
+                0.5 + 2.0 * uniform(rng),
+                random_coefficient(rng),
+            )
+            .ok()?;
+            torture(
+                &label,
+                kind,
+                &Counting::new(guessed),
+                &ray,
+                t_max,
+                rng,
+                Bounds::Guessed,
+            )
         }
     };
     Some(CaseInfo {
@@ -422,6 +617,18 @@ pub fn run_case(case: usize, rng: &mut Pcg64Mcg) -> Option<CaseInfo> {
         t_max,
         lookups,
     })
+}
+
+/// A random procedural medium in `b`: a constant density under a declared bound from
+/// `1e-20` to `1e20`.
+fn random_procedural(
+    rng: &mut Pcg64Mcg,
+    b: Aabb,
+) -> Option<Procedural<impl Fn(Vec3) -> f32 + use<>>> {
+    let scale = DensityScale::new(random_coefficient(rng), random_coefficient(rng)).ok()?;
+    let max = log_uniform(rng, 1e-20, 1e20);
+    let value = max * uniform(rng);
+    Procedural::new(move |_| value, b, max, scale).ok()
 }
 
 /// The suite's seed.

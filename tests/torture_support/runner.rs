@@ -105,7 +105,10 @@ impl Tally {
                 row.max_lookups = row.max_lookups.max(info.lookups);
             }
             Outcome::Failed(message) => {
-                let row = self.rows.entry((KINDS[case % 4], "(failed)")).or_default();
+                let row = self
+                    .rows
+                    .entry((KINDS[case % KINDS.len()], "(failed)"))
+                    .or_default();
                 row.cases += 1;
                 row.failures += 1;
                 self.failures.push((case, message));
@@ -208,7 +211,11 @@ pub fn run_cases(
             for case in first..(first + BLOCK).min(range.end) {
                 let t0 = Instant::now();
                 let result = outcome(case);
-                slowest.push((t0.elapsed().as_secs_f64() * 1e3, case, KINDS[case % 4]));
+                slowest.push((
+                    t0.elapsed().as_secs_f64() * 1e3,
+                    case,
+                    KINDS[case % KINDS.len()],
+                ));
                 keep_slowest(&mut slowest);
                 tally.add(case, result);
             }
