@@ -977,3 +977,95 @@ fn majorant_cells_bound_lookups_in_a_box_a_few_ulps_wide() {
         assert!(t >= 0.0, "{t}");
     }
 }
+
+/// The torture suite's cost (its 10^6-case run took about 3 h, 70% of it in the ray
+/// marchers' `2^20`-point combs on thick cases): a march now stops once its partial sum
+/// makes `exp(-X)` exactly `0` in f64 whatever the rest of the comb, so on a thick medium
+/// the marchers give the same estimate (0) at a small fraction of the lookups.
+#[test]
+fn ray_marchers_stop_their_combs_where_the_estimate_is_decided() {
+    use volumetrics::counting::Counting;
+    use volumetrics::transmittance::{
+        DebiasedRayMarching, JackknifeRayMarching, RayMarching, ShadowRayMarching,
+        UnbiasedRayMarching,
+    };
+    let scale = DensityScale::new(0.5, 0.5).unwrap();
+    // mu_t = 5e5 under a bound of 1e6 over the unit box: tau = 5e5, control depth 5e5, combs
+    // of 2.5e5 to 3.8e5 points before.
+    let thick = Counting::new(Procedural::new(|_| 5e5, Aabb::UNIT, 1e6, scale).unwrap());
+    let ray = Ray::new(Vec3::new(-1.0, 0.5, 0.5), Vec3::X).unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::new(29);
+    // 2^20 steps of about 1e-6: 0.5 of optical depth per step, 1500 steps to saturate.
+    let marcher =
+        RayMarching::new(volumetrics::transmittance::Steps::Count(1 << 20), true).unwrap();
+    let estimators: [(&str, &dyn Fn(&mut rand_pcg::Pcg64Mcg) -> f32, u64); 5] = [
+        (
+            "jackknife",
+            &|g| JackknifeRayMarching::default().transmittance(&thick, &ray, 5.0, g),
+            2 * 1501,
+        ),
+        (
+            "debiased",
+            &|g| DebiasedRayMarching::default().transmittance(&thick, &ray, 5.0, g),
+            8 * 1501,
+        ),
+        (
+            "unbiased",
+            &|g| UnbiasedRayMarching::default().transmittance(&thick, &ray, 5.0, g),
+            2 * 751,
+        ),
+        (
+            "shadow",
+            &|g| ShadowRayMarching::default().transmittance(&thick, &ray, 5.0, g),
+            751,
+        ),
+        (
+            "ray marching",
+            &|g| marcher.transmittance(&thick, &ray, 5.0, g),
+            1501,
+        ),
+    ];
+    for (name, estimate, mean_bound) in estimators {
+        thick.reset();
+        let n = 200;
+        for _ in 0..n {
+            assert_eq!(estimate(&mut rng), 0.0, "{name}");
+        }
+        let mean = thick.lookups() as f64 / n as f64;
+        println!("MARCH: {name}: {mean} lookups per estimate");
+        // (The bound: about `cap / (mu_t h)` points per march; the unbiased estimator's
+        // higher orders, one estimate in ten, march a few more combs.)
+        assert!(
+            mean <= mean_bound as f64 * 1.5,
+            "{name}: {mean} lookups per estimate"
+        );
+    }
+    // Mixed marches: a spike of mu_t = 1e7 over 1e-3 of the ray, marched by the jackknife
+    // with 4 points, which hit it with probability q = 0.004. A hit saturates (X = 2.5e6)
+    // and a miss is exactly 0, so the estimates are exactly 1 (both miss), -1/2 (one hits:
+    // 2 exp(-X/2) - (0 + 1) / 2 with exp(-X/2) = 0 in f64) or 0 (both hit).
+    let spike = Procedural::new(
+        |p: Vec3| if (p.x - 0.5).abs() < 5e-4 { 1e7 } else { 0.0 },
+        Aabb::UNIT,
+        1e7,
+        scale,
+    )
+    .unwrap();
+    let jackknife = JackknifeRayMarching::new(Some(4)).unwrap();
+    let n = 200_000;
+    let (mut sum, mut sum_sq) = (0.0f64, 0.0f64);
+    for _ in 0..n {
+        let t = jackknife.transmittance(&spike, &ray, 5.0, &mut rng);
+        assert!(t == 1.0 || t == -0.5 || t == 0.0, "{t}");
+        sum += t as f64;
+        sum_sq += (t as f64).powi(2);
+    }
+    let q = 0.004f64;
+    let exact = (1.0 - q).powi(2) - q * (1.0 - q);
+    let mean = sum / n as f64;
+    let sigma = ((sum_sq / n as f64 - mean * mean) / n as f64).sqrt();
+    assert!(
+        (mean - exact).abs() < 4.0 * sigma,
+        "{mean} vs {exact} (sigma {sigma})"
+    );
+}

@@ -1,4 +1,4 @@
-use super::pieces::{MAX_COMB, Pieces};
+use super::pieces::{MAX_COMB, Pieces, SATURATED};
 use super::{TransmittanceEstimator, chance};
 use crate::Ray;
 use crate::medium::Medium;
@@ -26,7 +26,10 @@ use std::fmt;
 /// and the finest level's `N_0 2^K` lookups pay for every level.
 ///
 /// **Cost**: `E[N_0 2^K] = N_0 (1 - p) / (1 - 2 p)` lookups, finite for `p < 1/2`
-/// (`2 N_0` at the default `p = 1/3`). **Variance**: finite when `Var(I_k - I_{k-1}) / p^k`
+/// (`2 N_0` at the default `p = 1/3`); fewer on thick media, where a comb stops once its
+/// partial sum makes every level it enters exactly `exp(-X_k) = 0` in f64 (at `750 2^w`
+/// for a comb of weight `2^-w` in the deepest level drawn): the same estimate, at about
+/// `750 2^w / (mu_t h)` lookups per comb. **Variance**: finite when `Var(I_k - I_{k-1}) / p^k`
 /// is summable; a jittered comb's variance falls as `h^2 ~ 4^-k` where `mu_t` jumps and faster
 /// on smooth media, so `p > 1/4` suffices everywhere. **Unbiased** on every medium whose
 /// `mu_t` is Riemann-integrable along the ray (any medium of the crate) up to the comb's cap:
@@ -197,19 +200,24 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for DebiasedRayMarching {
         let p = chance::probability(self.continuation);
         let u = uniform53(rng);
         // Level 0, then each finer level as the coarser comb plus its half-shifted copy.
+        // Level k's X_k weighs level 0's comb by 2^-k and the comb added at level j <= k by
+        // 2^-(k - j + 1): a comb stopped at SATURATED over its smallest weight up to
+        // `levels` makes every X_k it enters at least SATURATED, so exp(-X_k) is exactly 0
+        // either way and the estimate is the same number.
+        let cap = |weight_exponent: u32| SATURATED * 2f64.powi(weight_exponent as i32);
         let mut offset = u;
-        let mut x = pieces.march(medium, n0, offset);
+        let mut x = pieces.march_until(medium, n0, offset, cap(levels));
         let mut previous = (-x).exp();
         let mut sum = previous;
         let mut survival = 1.0f64;
         let mut n = n0;
-        for _ in 0..levels {
+        for level in 1..=levels {
             let half = if offset >= 0.5 {
                 offset - 0.5
             } else {
                 offset + 0.5
             };
-            let y = pieces.march(medium, n, half);
+            let y = pieces.march_until(medium, n, half, cap(levels - level + 1));
             x = 0.5 * (x + y);
             // The finer comb's offset in its own spacing: frac(2 offset).
             offset = (2.0 * offset).fract();

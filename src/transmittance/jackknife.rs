@@ -1,6 +1,6 @@
 use super::TransmittanceEstimator;
 use super::debiased_ray_marching::{DebiasedRayMarching, midpoint_depth, uniform53};
-use super::pieces::{MAX_COMB, Pieces};
+use super::pieces::{MAX_COMB, Pieces, SATURATED};
 use crate::Ray;
 use crate::medium::Medium;
 use rand::Rng;
@@ -24,10 +24,13 @@ use std::fmt;
 /// of `2M` points) cancels and a small *negative* `O(s^4)` bias remains. It vanishes where
 /// `mu_t` is constant along the varying pieces (zero variance there). Not unbiased anywhere
 /// else: `tests/literature.rs` measures it. **Range**: `2 sqrt(ab) - (a + b)/2` for `a,
-/// b` in `[0, 1]`, so estimates lie in `[-1/2, 1]` (`X_i >= 0`). **Cost**: exactly `2 M`
-/// lookups, deterministic; `M = ceil(N_CMF(tau_c) / 2)` by default with the midpoint control
-/// depth ([`DebiasedRayMarching::base_steps`]), the power-series CMF estimator's expected
-/// cost in total.
+/// b` in `[0, 1]`, so estimates lie in `[-1/2, 1]` (`X_i >= 0`). **Cost**: `2 M` lookups,
+/// `M = ceil(N_CMF(tau_c) / 2)` by default with the midpoint control depth
+/// ([`DebiasedRayMarching::base_steps`]), the power-series CMF estimator's expected cost in
+/// total; fewer on thick media: a march stops once its partial sum reaches `1500`, where
+/// `exp(-X_i)` and `exp(-X_bar)` are exactly `0` in f64 whatever the rest of the comb, so the
+/// estimate is the same number at about `1500 / (mu_t h)` lookups per march (a march of
+/// `tau_c = 10^6` costs about 3000 instead of `2^20`).
 ///
 /// ```
 /// use glam::Vec3;
@@ -87,8 +90,10 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for JackknifeRayMarching {
         let m = self
             .steps
             .unwrap_or_else(|| DebiasedRayMarching::base_steps(midpoint_depth(&pieces)));
-        let x1 = pieces.march(medium, m, uniform53(rng));
-        let x2 = pieces.march(medium, m, uniform53(rng));
+        // Each march stops once its sum reaches 2 SATURATED: then exp(-x_i) and exp(-x_bar)
+        // (x_bar >= x_i / 2) are exactly 0 whatever the rest, so the estimate is the same.
+        let x1 = pieces.march_until(medium, m, uniform53(rng), 2.0 * SATURATED);
+        let x2 = pieces.march_until(medium, m, uniform53(rng), 2.0 * SATURATED);
         let estimate = 2.0 * (-0.5 * (x1 + x2)).exp() - 0.5 * ((-x1).exp() + (-x2).exp());
         (pieces.constant_transmittance() * estimate) as f32
     }

@@ -37,6 +37,13 @@ struct Entry {
 /// The most points a comb places per ray (`2^20`): a bound on the cost of one estimate.
 pub(crate) const MAX_COMB: u32 = 1 << 20;
 
+/// An optical depth past which `exp(-x)` is exactly `0` in f64 (`exp(-745.2)` already
+/// rounds to `0`): `750`. A comb whose sum reaches it (times the weight the estimator gives
+/// it) cannot change the estimate, so the ray marchers stop it there
+/// ([`Pieces::march_until`]): on thick media a march costs about `750 / (mu_t h)` lookups
+/// instead of its `2^20`-point comb, for the same estimate bit for bit.
+pub(crate) const SATURATED: f64 = 750.0;
+
 /// Pieces kept inline before spilling to the heap: analytic media yield one or a few, a ray
 /// through a grid with a 16^3 majorant grid about 15 to 25 (1 KiB on the stack; no
 /// allocation per estimate there).
@@ -258,11 +265,30 @@ impl Pieces {
     /// pieces when `offset` is uniform, and the midpoint rule when `offset = 0.5`. Exactly
     /// `steps` lookups.
     pub(crate) fn march<M: Medium + ?Sized>(&self, medium: &M, steps: u32, offset: f64) -> f64 {
+        self.march_until(medium, steps, offset, f64::INFINITY)
+    }
+
+    /// [`Pieces::march`], stopped once its partial sum reaches `cap`: then infinity (the
+    /// whole comb's sum, computed as [`Pieces::march`] does, is at least `cap`: every term
+    /// is `>= 0` and f64 addition and scaling are monotone), else the same number as
+    /// [`Pieces::march`]. At most `steps` lookups; for a comb whose sum is `X >= cap`, about
+    /// `steps cap / X`. With `cap` at [`SATURATED`] (or a multiple the estimator's weights
+    /// need), `exp(-X)` is exactly `0` whichever the sum: see the marchers.
+    pub(crate) fn march_until<M: Medium + ?Sized>(
+        &self,
+        medium: &M,
+        steps: u32,
+        offset: f64,
+        cap: f64,
+    ) -> f64 {
         let ray = &self.ray;
         if self.len == 0 || steps == 0 {
             return 0.0;
         }
         let h = self.varying_length / steps as f64;
+        // `sum >= cap / h` implies `sum h >= cap` to within an ulp or two, far inside the
+        // margin of `SATURATED` over exp's underflow (745.2).
+        let limit = cap / h;
         let mut j = 0u32;
         let mut sum = 0.0;
         let last = self.len - 1;
@@ -277,6 +303,9 @@ impl Pieces {
                 }
                 let t = e.segment.t_min as f64 + (s - e.s_start);
                 sum += Self::mu_t(medium, ray, t, &e.segment);
+                if sum >= limit {
+                    return f64::INFINITY;
+                }
                 j += 1;
             }
         }
@@ -304,5 +333,68 @@ impl Pieces {
         let majorant = e.segment.majorant as f64;
         let t = e.segment.t_min as f64 + (d - e.d_start) / majorant;
         1.0 - Self::mu_t(medium, ray, t, &e.segment) / majorant
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Aabb;
+    use crate::counting::Counting;
+    use crate::medium::{DensityScale, Procedural};
+    use crate::random::uniform;
+    use glam::Vec3;
+
+    /// `exp(-x)` is exactly `0` in f64 from [`SATURATED`] on, as the marchers assume.
+    #[test]
+    fn exp_underflows_to_zero_at_saturation() {
+        assert_eq!((-SATURATED).exp(), 0.0);
+        assert_eq!((-0.5 * (SATURATED + 0.0)).exp() * 0.0, 0.0);
+        assert!((-745.0f64).exp() > 0.0); // the margin is real but small
+    }
+
+    /// A stopped march is the full march's number when that stays below the cap, and
+    /// infinity only when the full march reaches the cap; it looks up no more, and on a
+    /// thick comb far less.
+    #[test]
+    fn a_stopped_march_is_the_march_or_saturated() {
+        let mut rng = rand_pcg::Pcg64Mcg::new(17);
+        let ray = Ray::new(Vec3::new(-1.0, 0.3, 0.6), Vec3::new(1.0, 0.1, -0.05)).unwrap();
+        let (mut saturated, mut exact) = (0, 0);
+        for _ in 0..400 {
+            let peak = (uniform(&mut rng) * 12.0).exp2() * 10.0;
+            // A bump of random height and width: combs that miss it sum little, combs that
+            // hit it a lot.
+            let width = 1e-3 + 0.2 * uniform(&mut rng) as f32;
+            let density = move |p: Vec3| {
+                let x = (p.x - 0.5) / width;
+                (-x * x).exp() * peak
+            };
+            let scale = DensityScale::new(0.5, 0.5).unwrap();
+            let medium = Counting::new(Procedural::new(density, Aabb::UNIT, peak, scale).unwrap());
+            let pieces = Pieces::collect(&medium, &ray, 5.0, Coarseness::COARSEST);
+            let steps = 1 + (uniform(&mut rng) * 4000.0) as u32;
+            let offset = uniform(&mut rng) as f64;
+            let cap = SATURATED * (1 + (uniform(&mut rng) * 3.0) as u32) as f64;
+            medium.reset();
+            let full = pieces.march(&medium, steps, offset);
+            assert_eq!(medium.take().lookups, steps as u64);
+            let stopped = pieces.march_until(&medium, steps, offset, cap);
+            let lookups = medium.take().lookups;
+            assert!(lookups <= steps as u64);
+            if stopped.is_infinite() {
+                assert!(full >= cap * (1.0 - 1e-12), "{full} < {cap}");
+                saturated += 1;
+            } else {
+                assert_eq!(stopped.to_bits(), full.to_bits());
+                assert!(full < cap);
+                assert_eq!(lookups, steps as u64);
+                exact += 1;
+            }
+        }
+        assert!(
+            saturated > 50 && exact > 50,
+            "{saturated} saturated, {exact} exact"
+        );
     }
 }

@@ -1,5 +1,5 @@
 use super::TransmittanceEstimator;
-use super::pieces::{MAX_COMB, Pieces};
+use super::pieces::{MAX_COMB, Pieces, SATURATED};
 use crate::Ray;
 use crate::medium::Medium;
 use crate::random::uniform;
@@ -134,7 +134,8 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for RayMarching {
             0.5
         };
         let steps = self.count(pieces.varying_length());
-        let tau = pieces.march(medium, steps, offset);
+        // Stopped where exp(-tau) is 0 whatever the rest of the comb (the same estimate).
+        let tau = pieces.march_until(medium, steps, offset, SATURATED);
         (pieces.constant_transmittance() * (-tau).exp()) as f32
     }
 }

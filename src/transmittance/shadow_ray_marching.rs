@@ -1,5 +1,5 @@
 use super::debiased_ray_marching::{DebiasedRayMarchingError, uniform53};
-use super::pieces::{MAX_COMB, Pieces};
+use super::pieces::{MAX_COMB, Pieces, SATURATED};
 use super::{TransmittanceEstimator, chance};
 use crate::Ray;
 use crate::medium::Medium;
@@ -123,7 +123,9 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for ShadowRayMarching {
         let range = pieces.varying_depth_of(|s| s.majorant - s.minorant.max(0.0));
         let n = self.steps(range);
         let q = chance::probability(self.continuation);
-        let x0 = pieces.march(medium, n, uniform53(rng));
+        // Stopped where exp(-x0) is 0 whatever the rest of the comb: the estimate is 0 then
+        // (the later combs enter only through differences, and are marched in full).
+        let x0 = pieces.march_until(medium, n, uniform53(rng), SATURATED);
         let zeroth = (-x0).exp();
         if zeroth == 0.0 {
             return 0.0;

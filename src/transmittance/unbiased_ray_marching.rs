@@ -1,5 +1,5 @@
 use super::elementary_means::elementary_means;
-use super::pieces::{MAX_COMB, Pieces};
+use super::pieces::{MAX_COMB, Pieces, SATURATED};
 use super::{Control, TransmittanceEstimator, chance};
 use crate::Ray;
 use crate::medium::Medium;
@@ -34,7 +34,11 @@ use std::fmt;
 /// CMF estimator's expected cost `N_CMF = ceil(((tau_c + 0.015)(tau_c + 0.65)(tau_c +
 /// 60.3))^(1/3))` is spread over the expected `1 + MEAN_ORDER` estimates,
 /// `M = round(N_CMF / (1 + MEAN_ORDER))` (see [`UnbiasedRayMarching::lookups_per_estimate`]):
-/// about 5 lookups per transmittance estimate at `tau_c = 1`, 20 at `tau_c = 10`.
+/// about 5 lookups per transmittance estimate at `tau_c = 1`, 20 at `tau_c = 10`. On thick
+/// media fewer: a march stops once its partial sum reaches `750`, where `exp(-X)` is exactly
+/// `0` in f64 whatever the rest of the comb (at order `0`, or when every march of a higher
+/// order does; a march that stopped while another did not is marched in full, since it
+/// enters the other pivots' differences): the same estimate, bit for bit.
 ///
 /// Constant pieces are exact. When `mu_t` is constant along the sampled pieces, every `X_i`
 /// is the same number, the differences vanish and the estimate is `exp(-tau)` for every seed:
@@ -229,9 +233,11 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for UnbiasedRayMarching {
             Self::lookups_per_estimate(pieces.varying_depth_of(|s| self.control.on(s)))
         });
         let order = sample_order(rng);
-        let march = |rng: &mut R| pieces.march(medium, m, uniform(rng) as f64);
+        // Marches stop once exp(-X) is exactly 0 whatever the rest of the comb
+        // (`Pieces::march_until`): the estimate is the same number.
+        let march = |offset: f64| pieces.march_until(medium, m, offset, SATURATED);
         if order == 0 {
-            return (constant * (-march(rng)).exp()) as f32;
+            return (constant * (-march(uniform(rng) as f64)).exp()) as f32;
         }
         // Scratch: n + 1 estimates, n differences, n + 1 means, n + 1 coefficients.
         let n = order;
@@ -246,8 +252,21 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for UnbiasedRayMarching {
         let (estimates, rest) = scratch.split_at_mut(n + 1);
         let (differences, rest) = rest.split_at_mut(n + 1);
         let (means, coefficients) = rest.split_at_mut(n + 1);
-        for x in estimates.iter_mut() {
-            *x = march(rng);
+        // Offsets first (in `differences`, free until the pivots), then the marches: where
+        // every march saturates every pivot's exp(-X_p) is 0 and so is the estimate; where
+        // only some do, they enter the other pivots' differences, so they are marched in full.
+        for d in differences.iter_mut() {
+            *d = uniform(rng) as f64;
+        }
+        for (x, &offset) in estimates.iter_mut().zip(differences.iter()) {
+            *x = march(offset);
+        }
+        if estimates.iter().any(|x| x.is_finite()) {
+            for (x, &offset) in estimates.iter_mut().zip(differences.iter()) {
+                if x.is_infinite() {
+                    *x = pieces.march(medium, m, offset);
+                }
+            }
         }
         // 1 / (k! Q_k).
         let (mut factorial, mut q) = (1.0f64, 1.0f64);
