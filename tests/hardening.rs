@@ -998,7 +998,8 @@ fn ray_marchers_stop_their_combs_where_the_estimate_is_decided() {
     // 2^20 steps of about 1e-6: 0.5 of optical depth per step, 1500 steps to saturate.
     let marcher =
         RayMarching::new(volumetrics::transmittance::Steps::Count(1 << 20), true).unwrap();
-    let estimators: [(&str, &dyn Fn(&mut rand_pcg::Pcg64Mcg) -> f32, u64); 5] = [
+    type Estimate<'a> = &'a dyn Fn(&mut rand_pcg::Pcg64Mcg) -> f32;
+    let estimators: [(&str, Estimate, u64); 5] = [
         (
             "jackknife",
             &|g| JackknifeRayMarching::default().transmittance(&thick, &ray, 5.0, g),
@@ -1068,4 +1069,62 @@ fn ray_marchers_stop_their_combs_where_the_estimate_is_decided() {
         (mean - exact).abs() < 4.0 * sigma,
         "{mean} vs {exact} (sigma {sigma})"
     );
+}
+
+/// Item 15: `Control::Blend(0.5)` is unbiased, but where `mu_t` sits at its piece's minorant
+/// its relative variance is `exp(d f^2 / (1 - f)) - 1 = exp(d / 2) - 1` with `d = Int (mu_bar -
+/// mu_min)` (the documented rule for when a control is unusable), while the default, the
+/// minorant control, has none. Here `d = 1`: the border-clamped half of a two-voxel grid
+/// (`mu_t = 1` exactly) under one majorant cell `[1, 3]`, crossed over a length of `0.5`.
+#[test]
+fn blend_control_variance_follows_its_documented_closed_form_and_the_default_is_safe() {
+    use volumetrics::medium::Grid;
+    use volumetrics::transmittance::{Control, ResidualRatioTracking};
+    assert_eq!(
+        ResidualRatioTracking::default().control(),
+        Control::Minorant
+    );
+    let b = Aabb::new(Vec3::ZERO, Vec3::new(1.0, 0.5, 1.0)).unwrap();
+    let scale = DensityScale::new(0.0, 1.0).unwrap();
+    let grid = Grid::new([2, 1, 1], vec![1.0, 3.0], b, scale)
+        .unwrap()
+        .with_majorant_resolution([1, 1, 1])
+        .unwrap();
+    // x = 0.1 lies before the first voxel centre: mu_t = 1 all along the ray.
+    let ray = Ray::new(Vec3::new(0.1, -1.0, 0.5), Vec3::Y).unwrap();
+    let exact = (-0.5f64).exp();
+    let (n, d) = (1_000_000, 1.0f64);
+    let mut rng = rand_pcg::Pcg64Mcg::new(31);
+    let moments = |estimator: &ResidualRatioTracking, rng: &mut rand_pcg::Pcg64Mcg| {
+        let (mut s1, mut s2) = (0.0f64, 0.0f64);
+        for _ in 0..n {
+            let t = estimator.transmittance(&grid, &ray, 5.0, rng) as f64;
+            s1 += t;
+            s2 += t * t;
+        }
+        (s1 / n as f64, s2 / n as f64)
+    };
+    let blend = ResidualRatioTracking::new(Control::Blend(0.5), None).unwrap();
+    let (mean, second) = moments(&blend, &mut rng);
+    // Predicted: E[w^2] = T^2 exp(d / 2); E[w^4] = T^4 exp(lambda (2^4 - 1) - 4 lambda (2 - 1))
+    // with lambda = mu_bar_r L = 0.5 tentative collisions, each a factor 2.
+    let predicted_second = exact * exact * (d / 2.0).exp();
+    let fourth = exact.powi(4) * (0.5f64 * 15.0 - 0.5 * 4.0).exp();
+    let sigma_mean = ((predicted_second - exact * exact) / n as f64).sqrt();
+    let sigma_second = ((fourth - predicted_second * predicted_second) / n as f64).sqrt();
+    assert!((mean - exact).abs() < 4.0 * sigma_mean, "{mean} vs {exact}");
+    assert!(
+        (second - predicted_second).abs() < 4.0 * sigma_second,
+        "E[T^2] {second} vs {predicted_second} (sigma {sigma_second})"
+    );
+    let relative_variance = second / (mean * mean) - 1.0;
+    println!(
+        "ITEM 15: Blend(0.5) relative variance {relative_variance:.4} (exp(d / 2) - 1 = {:.4})",
+        (d / 2.0).exp() - 1.0
+    );
+    // The minorant control: every factor 1 - (mu_t - mu_min) / mu_bar_r with mu_t at the
+    // minorant (within the three ulps the trilinear bounds are widened by): no variance.
+    let (mean, second) = moments(&ResidualRatioTracking::default(), &mut rng);
+    assert!((mean - exact).abs() < 1e-6, "{mean}");
+    assert!(second / (mean * mean) - 1.0 < 1e-9);
 }

@@ -621,13 +621,13 @@ impl<R: FaceRule> Dda<'_, R> {
     /// Place the walk's first cell and face crossings by the rule (`strides`: the grid's
     /// linear-index strides).
     fn snap_start(&mut self, strides: [i32; 3]) {
-        for a in 0..3 {
+        for (a, stride) in strides.into_iter().enumerate() {
             let old = self.cell[a];
             let cell = self.rule.cell(a, old as usize, self.t) as i32;
             self.cell[a] = cell;
             self.index = self
                 .index
-                .wrapping_add_signed(((cell - old) * strides[a]) as isize);
+                .wrapping_add_signed(((cell - old) * stride) as isize);
             if self.step[a] != 0 {
                 self.t_next[a] = self.next_face(a);
             }

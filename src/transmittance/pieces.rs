@@ -365,7 +365,7 @@ mod tests {
             let peak = (uniform(&mut rng) * 12.0).exp2() * 10.0;
             // A bump of random height and width: combs that miss it sum little, combs that
             // hit it a lot.
-            let width = 1e-3 + 0.2 * uniform(&mut rng) as f32;
+            let width = 1e-3 + 0.2 * uniform(&mut rng);
             let density = move |p: Vec3| {
                 let x = (p.x - 0.5) / width;
                 (-x * x).exp() * peak
