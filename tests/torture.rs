@@ -360,6 +360,26 @@ fn torture<M: Medium>(
     lookups
 }
 
+/// [`torture`] on a medium whose majorants bound it, counted.
+fn bounded<M: Medium>(
+    label: &str,
+    kind: &'static str,
+    medium: M,
+    ray: &Ray,
+    t_max: f32,
+    rng: &mut Pcg64Mcg,
+) -> u64 {
+    torture(
+        label,
+        kind,
+        &Counting::new(medium),
+        ray,
+        t_max,
+        rng,
+        Bounds::Bounding,
+    )
+}
+
 /// The closed-form estimator and sampler on a medium with an optical depth.
 fn torture_analytic<M: OpticalDepth>(
     label: &str,
@@ -487,39 +507,15 @@ pub fn run_case(case: usize, rng: &mut Pcg64Mcg) -> Option<CaseInfo> {
             }
             .ok()?;
             torture_analytic(&label, &m, &ray, t_max, rng);
-            torture(
-                &label,
-                kind,
-                &Counting::new(m),
-                &ray,
-                t_max,
-                rng,
-                Bounds::Bounding,
-            )
+            bounded(&label, kind, m, &ray, t_max, rng)
         }
         1 => {
             let m = random_procedural(rng, b)?;
-            torture(
-                &label,
-                kind,
-                &Counting::new(m),
-                &ray,
-                t_max,
-                rng,
-                Bounds::Bounding,
-            )
+            bounded(&label, kind, m, &ray, t_max, rng)
         }
         2 => {
             let grid = random_grid(rng, b, 4, Interpolation::Trilinear)?;
-            torture(
-                &label,
-                kind,
-                &Counting::new(grid),
-                &ray,
-                t_max,
-                rng,
-                Bounds::Bounding,
-            )
+            bounded(&label, kind, grid, &ray, t_max, rng)
         }
         3 => {
             let a = log_uniform(rng, 1e-6, 1e3);
@@ -527,27 +523,11 @@ pub fn run_case(case: usize, rng: &mut Pcg64Mcg) -> Option<CaseInfo> {
             let (h0, h1) = (b.min().y, b.max().y);
             let fog = ExponentialFog::new(a, falloff, uniform(rng), h0, h1).ok()?;
             torture_analytic(&label, &fog, &ray, t_max, rng);
-            torture(
-                &label,
-                kind,
-                &Counting::new(fog),
-                &ray,
-                t_max,
-                rng,
-                Bounds::Bounding,
-            )
+            bounded(&label, kind, fog, &ray, t_max, rng)
         }
         4 => {
             let grid = random_grid(rng, b, 6, Interpolation::Nearest)?;
-            torture(
-                &label,
-                kind,
-                &Counting::new(grid),
-                &ray,
-                t_max,
-                rng,
-                Bounds::Bounding,
-            )
+            bounded(&label, kind, grid, &ray, t_max, rng)
         }
         5 => {
             let interpolation = random_interpolation(rng);
@@ -556,15 +536,7 @@ pub fn run_case(case: usize, rng: &mut Pcg64Mcg) -> Option<CaseInfo> {
             let sparse = SparseGrid::from_dense(&dense)
                 .with_majorant_resolution(m)
                 .ok()?;
-            torture(
-                &label,
-                kind,
-                &Counting::new(sparse),
-                &ray,
-                t_max,
-                rng,
-                Bounds::Bounding,
-            )
+            bounded(&label, kind, sparse, &ray, t_max, rng)
         }
         6 => {
             // The grid in the unit box, placed by a random map; the ray aimed at the placed
@@ -581,15 +553,7 @@ pub fn run_case(case: usize, rng: &mut Pcg64Mcg) -> Option<CaseInfo> {
             )
             .unwrap_or(b);
             let ray = random_ray(rng, world);
-            torture(
-                &label,
-                kind,
-                &Counting::new(placed),
-                &ray,
-                t_max,
-                rng,
-                Bounds::Bounding,
-            )
+            bounded(&label, kind, placed, &ray, t_max, rng)
         }
         _ => {
             let m = random_procedural(rng, b)?;
