@@ -168,6 +168,18 @@ fn overflowing_coefficient_sums_are_refused() {
         Grid::new([2, 1, 1], vec![0.0, f32::MAX / 2.0], Aabb::UNIT, half).err(),
         Some(GridError::Overflow)
     );
+    // Re-scaling a valid grid is checked as building it is (it was not: a majorant of
+    // `inf` from `Grid::with_scale`).
+    let dense = Grid::new([2, 1, 1], vec![1.0, 1e30], Aabb::UNIT, scale).unwrap();
+    let huge = DensityScale::new(0.0, 1e10).unwrap();
+    assert_eq!(
+        dense.clone().with_scale(huge).err(),
+        Some(GridError::Overflow)
+    );
+    let rescaled = dense
+        .with_scale(DensityScale::new(0.0, 1e5).unwrap())
+        .unwrap();
+    assert!(rescaled.majorant_grid().max_majorant().is_finite());
     assert_eq!(
         ExponentialFog::new(f32::MAX, 0.0, 0.5, 0.0, 1.0),
         Err(ExponentialFogError::Overflow)
@@ -964,4 +976,155 @@ fn majorant_cells_bound_lookups_in_a_box_a_few_ulps_wide() {
             NextFlightRatioTracking::default().transmittance(&grid, &ray, f32::INFINITY, &mut rng);
         assert!(t >= 0.0, "{t}");
     }
+}
+
+/// The torture suite's cost (its 10^6-case run took about 3 h, 70% of it in the ray
+/// marchers' `2^20`-point combs on thick cases): a march now stops once its partial sum
+/// makes `exp(-X)` exactly `0` in f64 whatever the rest of the comb, so on a thick medium
+/// the marchers give the same estimate (0) at a small fraction of the lookups.
+#[test]
+fn ray_marchers_stop_their_combs_where_the_estimate_is_decided() {
+    use volumetrics::counting::Counting;
+    use volumetrics::transmittance::{
+        DebiasedRayMarching, JackknifeRayMarching, RayMarching, ShadowRayMarching,
+        UnbiasedRayMarching,
+    };
+    let scale = DensityScale::new(0.5, 0.5).unwrap();
+    // mu_t = 5e5 under a bound of 1e6 over the unit box: tau = 5e5, control depth 5e5, combs
+    // of 2.5e5 to 3.8e5 points before.
+    let thick = Counting::new(Procedural::new(|_| 5e5, Aabb::UNIT, 1e6, scale).unwrap());
+    let ray = Ray::new(Vec3::new(-1.0, 0.5, 0.5), Vec3::X).unwrap();
+    let mut rng = rand_pcg::Pcg64Mcg::new(29);
+    // 2^20 steps of about 1e-6: 0.5 of optical depth per step, 1500 steps to saturate.
+    let marcher =
+        RayMarching::new(volumetrics::transmittance::Steps::Count(1 << 20), true).unwrap();
+    type Estimate<'a> = &'a dyn Fn(&mut rand_pcg::Pcg64Mcg) -> f32;
+    let estimators: [(&str, Estimate, u64); 5] = [
+        (
+            "jackknife",
+            &|g| JackknifeRayMarching::default().transmittance(&thick, &ray, 5.0, g),
+            2 * 1501,
+        ),
+        (
+            "debiased",
+            &|g| DebiasedRayMarching::default().transmittance(&thick, &ray, 5.0, g),
+            8 * 1501,
+        ),
+        (
+            "unbiased",
+            &|g| UnbiasedRayMarching::default().transmittance(&thick, &ray, 5.0, g),
+            2 * 751,
+        ),
+        (
+            "shadow",
+            &|g| ShadowRayMarching::default().transmittance(&thick, &ray, 5.0, g),
+            751,
+        ),
+        (
+            "ray marching",
+            &|g| marcher.transmittance(&thick, &ray, 5.0, g),
+            1501,
+        ),
+    ];
+    for (name, estimate, mean_bound) in estimators {
+        thick.reset();
+        let n = 200;
+        for _ in 0..n {
+            assert_eq!(estimate(&mut rng), 0.0, "{name}");
+        }
+        let mean = thick.lookups() as f64 / n as f64;
+        println!("MARCH: {name}: {mean} lookups per estimate");
+        // (The bound: about `cap / (mu_t h)` points per march; the unbiased estimator's
+        // higher orders, one estimate in ten, march a few more combs.)
+        assert!(
+            mean <= mean_bound as f64 * 1.5,
+            "{name}: {mean} lookups per estimate"
+        );
+    }
+    // Mixed marches: a spike of mu_t = 1e7 over 1e-3 of the ray, marched by the jackknife
+    // with 4 points, which hit it with probability q = 0.004. A hit saturates (X = 2.5e6)
+    // and a miss is exactly 0, so the estimates are exactly 1 (both miss), -1/2 (one hits:
+    // 2 exp(-X/2) - (0 + 1) / 2 with exp(-X/2) = 0 in f64) or 0 (both hit).
+    let spike = Procedural::new(
+        |p: Vec3| if (p.x - 0.5).abs() < 5e-4 { 1e7 } else { 0.0 },
+        Aabb::UNIT,
+        1e7,
+        scale,
+    )
+    .unwrap();
+    let jackknife = JackknifeRayMarching::new(Some(4)).unwrap();
+    let n = 200_000;
+    let (mut sum, mut sum_sq) = (0.0f64, 0.0f64);
+    for _ in 0..n {
+        let t = jackknife.transmittance(&spike, &ray, 5.0, &mut rng);
+        assert!(t == 1.0 || t == -0.5 || t == 0.0, "{t}");
+        sum += t as f64;
+        sum_sq += (t as f64).powi(2);
+    }
+    let q = 0.004f64;
+    let exact = (1.0 - q).powi(2) - q * (1.0 - q);
+    let mean = sum / n as f64;
+    let sigma = ((sum_sq / n as f64 - mean * mean) / n as f64).sqrt();
+    assert!(
+        (mean - exact).abs() < 4.0 * sigma,
+        "{mean} vs {exact} (sigma {sigma})"
+    );
+}
+
+/// Item 15: `Control::Blend(0.5)` is unbiased, but where `mu_t` sits at its piece's minorant
+/// its relative variance is `exp(d f^2 / (1 - f)) - 1 = exp(d / 2) - 1` with `d = Int (mu_bar -
+/// mu_min)` (the documented rule for when a control is unusable), while the default, the
+/// minorant control, has none. Here `d = 1`: the border-clamped half of a two-voxel grid
+/// (`mu_t = 1` exactly) under one majorant cell `[1, 3]`, crossed over a length of `0.5`.
+#[test]
+fn blend_control_variance_follows_its_documented_closed_form_and_the_default_is_safe() {
+    use volumetrics::medium::Grid;
+    use volumetrics::transmittance::{Control, ResidualRatioTracking};
+    assert_eq!(
+        ResidualRatioTracking::default().control(),
+        Control::Minorant
+    );
+    let b = Aabb::new(Vec3::ZERO, Vec3::new(1.0, 0.5, 1.0)).unwrap();
+    let scale = DensityScale::new(0.0, 1.0).unwrap();
+    let grid = Grid::new([2, 1, 1], vec![1.0, 3.0], b, scale)
+        .unwrap()
+        .with_majorant_resolution([1, 1, 1])
+        .unwrap();
+    // x = 0.1 lies before the first voxel centre: mu_t = 1 all along the ray.
+    let ray = Ray::new(Vec3::new(0.1, -1.0, 0.5), Vec3::Y).unwrap();
+    let exact = (-0.5f64).exp();
+    let (n, d) = (1_000_000, 1.0f64);
+    let mut rng = rand_pcg::Pcg64Mcg::new(31);
+    let moments = |estimator: &ResidualRatioTracking, rng: &mut rand_pcg::Pcg64Mcg| {
+        let (mut s1, mut s2) = (0.0f64, 0.0f64);
+        for _ in 0..n {
+            let t = estimator.transmittance(&grid, &ray, 5.0, rng) as f64;
+            s1 += t;
+            s2 += t * t;
+        }
+        (s1 / n as f64, s2 / n as f64)
+    };
+    let blend = ResidualRatioTracking::new(Control::Blend(0.5), None).unwrap();
+    let (mean, second) = moments(&blend, &mut rng);
+    // Predicted: E[w^2] = T^2 exp(d / 2); E[w^4] = T^4 exp(lambda (2^4 - 1) - 4 lambda (2 - 1))
+    // with lambda = mu_bar_r L = 0.5 tentative collisions, each a factor 2.
+    let predicted_second = exact * exact * (d / 2.0).exp();
+    let fourth = exact.powi(4) * (0.5f64 * 15.0 - 0.5 * 4.0).exp();
+    let sigma_mean = ((predicted_second - exact * exact) / n as f64).sqrt();
+    let sigma_second = ((fourth - predicted_second * predicted_second) / n as f64).sqrt();
+    assert!((mean - exact).abs() < 4.0 * sigma_mean, "{mean} vs {exact}");
+    assert!(
+        (second - predicted_second).abs() < 4.0 * sigma_second,
+        "E[T^2] {second} vs {predicted_second} (sigma {sigma_second})"
+    );
+    let relative_variance = second / (mean * mean) - 1.0;
+    println!(
+        "ITEM 15: Blend(0.5) relative variance {relative_variance:.4} (exp(d / 2) - 1 = {:.4})",
+        (d / 2.0).exp() - 1.0
+    );
+    // The minorant control: every factor 1 - (mu_t - mu_min) / mu_bar_r with mu_t at the
+    // minorant (within the three ulps the trilinear bounds are widened by): no variance.
+    let (mean, second) = moments(&ResidualRatioTracking::default(), &mut rng);
+    assert!((mean - exact).abs() < 1e-6, "{mean}");
+    assert!(second / (mean * mean) - 1.0 < 1e-9);
 }
