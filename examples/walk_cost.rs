@@ -88,32 +88,46 @@ fn tinted<M: Medium>(m: M) -> Tinted<M, Rgb> {
     Tinted::new(m, scale).expect("valid medium")
 }
 
-/// `n` chromatic estimates cycling over `rays`.
+/// `n` chromatic estimates cycling over `rays` (the estimator chosen once, outside the loop,
+/// as in [`estimates`]).
 #[inline(always)]
 fn chromatic<M: Medium>(which: &str, n: usize, medium: &Tinted<M, Rgb>, rays: &[Ray]) -> f32 {
     let mut rng = rand_pcg::Pcg64Mcg::new(7);
-    let rng = &mut rng;
+    let sum = match which {
+        "rgb-ratio" => chromatic_loop(n, rays, |r| {
+            ChromaticRatioTracking.transmittance(medium, r, 4.0, &mut rng)
+        }),
+        "rgb-spectral" => chromatic_loop(n, rays, |r| {
+            SpectralTracking::default()
+                .sample(medium, r, 4.0, &mut rng)
+                .weight()
+        }),
+        "rgb-spectral-max" => chromatic_loop(n, rays, |r| {
+            SpectralTracking::new(SpectralProbabilities::Max)
+                .sample(medium, r, 4.0, &mut rng)
+                .weight()
+        }),
+        "rgb-hero" => chromatic_loop(n, rays, |r| {
+            HeroSpectralMis.sample(medium, r, 4.0, &mut rng).weight()
+        }),
+        other => panic!("unknown estimator {other}"),
+    };
+    sum.element_sum()
+}
+
+/// `n` chromatic estimates `estimate(ray)` cycling over `rays`.
+#[inline(always)]
+fn chromatic_loop(n: usize, rays: &[Ray], mut estimate: impl FnMut(&Ray) -> Rgb) -> Rgb {
     let mut sum = Rgb::ZERO;
     let mut ray = 0;
     for _ in 0..n {
-        let r = &rays[ray];
-        sum += match which {
-            "rgb-ratio" => ChromaticRatioTracking.transmittance(medium, r, 4.0, rng),
-            "rgb-spectral" => SpectralTracking::default()
-                .sample(medium, r, 4.0, rng)
-                .weight(),
-            "rgb-spectral-max" => SpectralTracking::new(SpectralProbabilities::Max)
-                .sample(medium, r, 4.0, rng)
-                .weight(),
-            "rgb-hero" => HeroSpectralMis.sample(medium, r, 4.0, rng).weight(),
-            other => panic!("unknown estimator {other}"),
-        };
+        sum += estimate(&rays[ray]);
         ray += 1;
         if ray == rays.len() {
             ray = 0;
         }
     }
-    sum.element_sum()
+    sum
 }
 
 /// The measured chromatic run (collected by callgrind with `measured*`).

@@ -1,5 +1,6 @@
 //! Chromatic free-flight sampling: one distance for every channel, per-channel weights.
 
+use super::lanes::{each_lane, lane_of};
 use super::walk::{ChromaticBatch, ChromaticCollision, ChromaticVisitor, walk_chromatic};
 use super::{Channels, ChromaticCoefficients, ChromaticLanes, ChromaticMedium, ChromaticSegment};
 use crate::Ray;
@@ -268,10 +269,10 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                     pn = pn.max((rate4 - mu_t).abs());
                 }
                 let (first, nulls) = self.null_lanes(b, pr, pn);
-                for k in 0..nulls {
+                each_lane(nulls, |k| {
                     let mu_n = rate - b.coefficients.lane(k).mu_t();
                     self.weight = self.weight * mu_n * self.inv_rate;
-                }
+                });
                 self.stop_lane(b, first, pr, pn)
             }
             SpectralProbabilities::HistoryAwareAverage => {
@@ -332,8 +333,9 @@ impl<C: Channels> SpectralVisitor<C> {
         (first < b.lanes).then(|| {
             let c = b.coefficients.lane(first);
             let mu_n = C::splat_channels(b.rate) - c.mu_t();
-            let (pr, pn) = (pr.to_array()[first], pn.to_array()[first]);
-            let step = self.decide(pr, pn, b.u[first], b.rate, mu_n, &c, b.segment);
+            let (pr, pn) = (lane_of(pr, first), lane_of(pn, first));
+            let u = lane_of(Vec4::from_array(*b.u), first);
+            let step = self.decide(pr, pn, u, b.rate, mu_n, &c, b.segment);
             debug_assert_eq!(step, Step::Stop);
             first
         })
@@ -449,7 +451,13 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticDistanceSampler<C, M>
             history,
             probabilities: self.probabilities,
             outcome: Outcome::Walking,
-            u_split: crate::random::uniform(rng),
+            // Pieces lie inside [0, t_max]: only an infinite t_max can bring an infinite
+            // piece, the one place the split is made (no draw per flight otherwise).
+            u_split: if t_max == f32::INFINITY {
+                crate::random::uniform(rng)
+            } else {
+                0.0
+            },
         };
         let end = walk_chromatic(medium, ray, t_max, rng, &mut v);
         flight(ray, end, v.outcome, v.weight * v.scale)
@@ -606,10 +614,10 @@ impl<C: Channels> ChromaticVisitor<C> for HeroVisitor<C> {
         let real = (Vec4::from_array(*b.u) * b.rate).cmplt(mu_t_h).bitmask();
         let first = (real & ((1 << b.lanes) - 1)).trailing_zeros() as usize;
         let rate = C::splat_channels(b.rate);
-        for k in 0..first.min(b.lanes) {
+        each_lane(first.min(b.lanes), |k| {
             let mu_n = rate - b.coefficients.lane(k).mu_t();
             self.pdfs = self.pdfs * (mu_n * self.inv_rate);
-        }
+        });
         if first < b.lanes {
             self.real(&b.coefficients.lane(first));
             return Some(first);

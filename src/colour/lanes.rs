@@ -65,7 +65,7 @@ impl<'a, C: Channels> ScaledDensities<'a, C> {
 impl<C: Channels> ChromaticLanes<C> for ScaledDensities<'_, C> {
     #[inline(always)]
     fn lane(&self, k: usize) -> ChromaticCoefficients<C> {
-        self.scale.coefficients(self.density.to_array()[k])
+        self.scale.coefficients(lane_of(self.density, k))
     }
 
     /// `sigma_a_c d + sigma_s_c d` lane-wise: the lane's own two products and sum.
@@ -74,5 +74,33 @@ impl<C: Channels> ChromaticLanes<C> for ScaledDensities<'_, C> {
         let a = Vec4::splat(self.scale.sigma_a().channel(c));
         let s = Vec4::splat(self.scale.sigma_s().channel(c));
         a * self.density + s * self.density
+    }
+}
+
+/// Lane `k < 4` of `v`, chosen in registers. Indexing an array copy of `v` instead
+/// (`v.to_array()[k]`) reads memory at a variable offset, which keeps the whole struct that
+/// holds `v` (a batch of the walk) out of registers: in the chromatic walk that was every
+/// field of every batch stored to the stack, about 10 instructions per tentative collision
+/// (callgrind).
+#[inline(always)]
+pub(crate) fn lane_of(v: Vec4, k: usize) -> f32 {
+    debug_assert!(k < 4, "lane {k}");
+    match k {
+        0 => v.x,
+        1 => v.y,
+        2 => v.z,
+        _ => v.w,
+    }
+}
+
+/// `f(k)` for `k` in `0..n` in order (`n <= 4`), unrolled, so that each call sees a constant
+/// lane (a loop over `0..n` indexes the lanes at a variable `k`: see [`lane_of`]).
+#[inline(always)]
+pub(crate) fn each_lane(n: usize, mut f: impl FnMut(usize)) {
+    debug_assert!(n <= 4, "{n} lanes");
+    for k in 0..4 {
+        if k < n {
+            f(k);
+        }
     }
 }

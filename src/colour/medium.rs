@@ -107,8 +107,11 @@ impl<C: Channels> ChromaticSegment<C> {
 
     /// The scalar piece the walk steps through: majorant the largest channel majorant;
     /// minorant equal to it where every channel is constant (so that the walk accepts an
-    /// infinite or deep constant piece, see [`crate::track`]), else the smallest channel
-    /// minorant. Only the chromatic walk's adapter sees it.
+    /// infinite or deep constant piece, see [`crate::track`]), else `0` (a lower bound of
+    /// every channel: the walk reads the minorant only to know whether the piece is
+    /// constant, and the chromatic visitors read the chromatic piece, so the smallest
+    /// channel minorant would be one horizontal minimum per piece for nobody). Only the
+    /// chromatic walk's adapter sees it.
     #[inline(always)]
     pub(crate) fn scalar(&self) -> MajorantSegment {
         let majorant = self.majorant_max();
@@ -116,11 +119,7 @@ impl<C: Channels> ChromaticSegment<C> {
             t_min: self.t_min,
             t_max: self.t_max,
             majorant,
-            minorant: if self.is_constant() {
-                majorant
-            } else {
-                self.minorant.min_channel()
-            },
+            minorant: if self.is_constant() { majorant } else { 0.0 },
         }
     }
 

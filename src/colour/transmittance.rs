@@ -1,5 +1,6 @@
 //! Chromatic transmittance: every channel from one walk.
 
+use super::lanes::each_lane;
 use super::walk::{ChromaticBatch, ChromaticCollision, ChromaticVisitor, walk_chromatic};
 use super::{Channels, ChromaticLanes, ChromaticMedium, ChromaticSegment};
 use crate::Ray;
@@ -101,10 +102,10 @@ impl<C: Channels> ChromaticVisitor<C> for RatioVisitor<C> {
         _rng: &mut R,
     ) -> Option<usize> {
         let one = C::splat_channels(1.0);
-        for k in 0..batch.lanes {
+        each_lane(batch.lanes, |k| {
             let mu_t = batch.coefficients.lane(k).mu_t();
             self.weight = self.weight * (one - mu_t * self.inv_rate);
-        }
+        });
         (self.weight.abs_channels().max_channel() == 0.0).then_some(batch.lanes - 1)
     }
 }

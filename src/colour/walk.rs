@@ -6,7 +6,7 @@ use crate::medium::{Coefficients, Coefficients4, MajorantSegment, Medium, Points
 use crate::track::{
     self, CollisionBatch, SegmentAction, Step, TentativeCollision, TrackVisitor, WalkEnd,
 };
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rand::Rng;
 use std::cell::Cell;
 
@@ -126,6 +126,11 @@ where
         medium,
         current: &current,
         segment: ChromaticSegment::default(),
+        points: Points4 {
+            x: Vec4::ZERO,
+            y: Vec4::ZERO,
+            z: Vec4::ZERO,
+        },
         visitor,
     };
     track::walk(&pieces, ray, t_max, rng, &mut lookup)
@@ -201,6 +206,11 @@ struct Lookup<'m, 'c, 'v, M: ?Sized, C, V> {
     medium: &'m M,
     current: &'c Cell<ChromaticSegment<C>>,
     segment: ChromaticSegment<C>,
+    /// The points of the batch being looked up: a copy, so that the lookup reads the
+    /// adapter's memory and not the walk's batch (a reference into the batch, handed to the
+    /// medium's out-of-line fallback, would keep every field of every batch out of
+    /// registers: about 10 instructions per tentative collision, callgrind).
+    points: Points4,
     visitor: &'v mut V,
 }
 
@@ -243,14 +253,15 @@ where
         batch: &CollisionBatch<'_>,
         rng: &mut R,
     ) -> Option<usize> {
-        let coefficients = self.medium.coefficients_x4(&batch.points, batch.lanes);
+        self.points = batch.points;
+        let coefficients = self.medium.coefficients_x4(&self.points, batch.lanes);
         for k in 0..batch.lanes {
             crate::checks::check_majorant(coefficients.lane(k).mu_t().max_channel(), batch.segment);
         }
         self.visitor.collide_batch(
             &ChromaticBatch {
                 t: &batch.t,
-                points: &batch.points,
+                points: &self.points,
                 coefficients,
                 u: &batch.u,
                 lanes: batch.lanes,
