@@ -178,9 +178,12 @@ struct SpectralVisitor<C> {
     /// The weights are `scale * weight`: the per-channel part carries the null factors
     /// `mu_n_c / mu_bar` (no division, so the history-aware probabilities, which depend only
     /// on the ratios between channels, wait on two multiplications per collision, not on a
-    /// division), the scalar part the `1 / P_n` (off that dependency chain).
+    /// division), the scalar part the `1 / P_n` (off that dependency chain), kept as four
+    /// partial products, one per lane of a batch (a batch multiplies its null lanes' factors
+    /// in lane-wise; single collisions multiply into lane 0), multiplied together only where
+    /// the weights are read ([`SpectralVisitor::scale`]).
     weight: C,
-    scale: f32,
+    scales: Vec4,
     inv_rate: f32,
     /// The path's throughput before this flight (the history-aware probabilities weigh the
     /// channels by `history * weight`; `1` for a lone flight).
@@ -189,6 +192,8 @@ struct SpectralVisitor<C> {
     outcome: Outcome<C>,
     /// A uniform for the split on an infinite piece (at most one per walk, the last).
     u_split: f32,
+    /// Whether the piece being walked is infinite (set on entering it).
+    infinite_piece: bool,
 }
 
 impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
@@ -198,7 +203,8 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
         if rate.is_nan() || rate <= 0.0 {
             return SegmentAction::Skip;
         }
-        if segment.t_max == f32::INFINITY {
+        self.infinite_piece = segment.t_max == f32::INFINITY;
+        if self.infinite_piece {
             // An infinite piece, constant in every channel: a channel with mu_c = 0 crosses it
             // (T = 1), the others collide on it for sure (T = 0). One sample of that split:
             // escape with probability q, the zero channels' share of |w|, weights
@@ -212,12 +218,12 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                 let q = zero / total;
                 if self.u_split < q {
                     self.weight = self.weight * across;
-                    self.scale *= q.recip();
+                    self.scales.x *= q.recip();
                     self.outcome = Outcome::Escaped;
                     return SegmentAction::Stop;
                 }
                 self.weight = self.weight * (C::splat_channels(1.0) - across);
-                self.scale *= (1.0 - q).recip();
+                self.scales.x *= (1.0 - q).recip();
             }
         }
         self.inv_rate = rate.recip();
@@ -287,7 +293,14 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                 let pr = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_t[k]).abs_channels()));
                 let pn = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_n[k]).abs_channels()));
                 let (first, nulls) = self.null_lanes(b, pr, pn);
-                self.weight = w[nulls];
+                // Chosen in registers (an index into `w` would store all five).
+                self.weight = match nulls {
+                    0 => w[0],
+                    1 => w[1],
+                    2 => w[2],
+                    3 => w[3],
+                    _ => w[4],
+                };
                 self.stop_lane(b, first, pr, pn)
             }
         }
@@ -295,6 +308,13 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
 }
 
 impl<C: Channels> SpectralVisitor<C> {
+    /// The scalar part of the weights: the product of the partial products.
+    #[inline(always)]
+    fn scale(&self) -> f32 {
+        let s = self.scales;
+        (s.x * s.y) * (s.z * s.w)
+    }
+
     /// The first lane of a batch where the scalar path stops (no weight left,
     /// `!(total > 0)`; real, `u total < pr` or `pn <= 0`; nothing left to collide with on an infinite
     /// piece, `pr = 0`), or `4`, and the number of null lanes before it; the null lanes'
@@ -307,17 +327,17 @@ impl<C: Channels> SpectralVisitor<C> {
         pn: Vec4,
     ) -> (usize, usize) {
         let total = pr + pn;
-        let mut stop = (total.cmpgt(Vec4::ZERO).bitmask() ^ 0b1111)
-            | (Vec4::from_array(*b.u) * total).cmplt(pr).bitmask()
-            | pn.cmple(Vec4::ZERO).bitmask();
-        if b.segment.t_max == f32::INFINITY {
+        let mut stop = (!total.cmpgt(Vec4::ZERO)
+            | (Vec4::from_array(*b.u) * total).cmplt(pr)
+            | pn.cmple(Vec4::ZERO))
+        .bitmask();
+        if self.infinite_piece {
             stop |= pr.cmpeq(Vec4::ZERO).bitmask();
         }
         let first = (stop & ((1 << b.lanes) - 1)).trailing_zeros() as usize;
         let nulls = first.min(b.lanes);
         let null_lane = Vec4::new(0.0, 1.0, 2.0, 3.0).cmplt(Vec4::splat(nulls as f32));
-        let factors = Vec4::select(null_lane, total / pn, Vec4::ONE);
-        self.scale *= (factors.x * factors.y) * (factors.z * factors.w);
+        self.scales *= Vec4::select(null_lane, total / pn, Vec4::ONE);
         (first, nulls)
     }
 
@@ -369,7 +389,7 @@ impl<C: Channels> SpectralVisitor<C> {
         if u * total < pr || pn <= 0.0 {
             self.outcome = Outcome::Hit {
                 coefficients: *coefficients,
-                weight: self.weight * coefficients.mu_t() * (self.scale * total / (rate * pr)),
+                weight: self.weight * coefficients.mu_t() * (self.scale() * total / (rate * pr)),
             };
             return Step::Stop;
         }
@@ -382,7 +402,7 @@ impl<C: Channels> SpectralVisitor<C> {
         }
         // w_c <- w_c mu_n_c / (mu_bar P_n), P_n = pn / total, as (w mu_n / mu_bar) (total / pn).
         self.weight = self.weight * mu_n * self.inv_rate;
-        self.scale *= total / pn;
+        self.scales.x *= total / pn;
         Step::Continue
     }
 }
@@ -446,7 +466,7 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticDistanceSampler<C, M>
     ) -> ChromaticFreeFlight<C> {
         let mut v = SpectralVisitor {
             weight: C::splat_channels(1.0),
-            scale: 1.0,
+            scales: Vec4::ONE,
             inv_rate: 0.0,
             history,
             probabilities: self.probabilities,
@@ -458,9 +478,10 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticDistanceSampler<C, M>
             } else {
                 0.0
             },
+            infinite_piece: false,
         };
         let end = walk_chromatic(medium, ray, t_max, rng, &mut v);
-        flight(ray, end, v.outcome, v.weight * v.scale)
+        flight(ray, end, v.outcome, v.weight * v.scale())
     }
 }
 
@@ -869,12 +890,13 @@ mod tests {
     fn visitor(rate: f32) -> SpectralVisitor<Rgb> {
         SpectralVisitor {
             weight: Rgb::splat_channels(1.0),
-            scale: 1.0,
+            scales: Vec4::ONE,
             inv_rate: 1.0 / rate,
             history: Rgb::splat_channels(1.0),
             probabilities: SpectralProbabilities::HistoryAwareAverage,
             outcome: Outcome::Walking,
             u_split: 0.5,
+            infinite_piece: false,
         }
     }
 
@@ -911,6 +933,6 @@ mod tests {
             }
             _ => panic!("expected a real collision"),
         }
-        assert!(v.scale.is_finite());
+        assert!(v.scale().is_finite());
     }
 }
