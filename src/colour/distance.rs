@@ -188,6 +188,8 @@ struct SpectralVisitor<C> {
     /// The path's throughput before this flight (the history-aware probabilities weigh the
     /// channels by `history * weight`; `1` for a lone flight).
     history: C,
+    /// Whether `history` is `1` in every channel.
+    unit_history: bool,
     probabilities: SpectralProbabilities,
     outcome: Outcome<C>,
     /// A uniform for the split on an infinite piece (at most one per walk, the last).
@@ -289,7 +291,12 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                 for k in 0..4 {
                     w[k + 1] = w[k] * mu_n[k] * self.inv_rate;
                 }
-                let h: [C; 4] = std::array::from_fn(|k| w[k] * self.history);
+                // A lone flight's history is 1: its products (exact) are left out.
+                let h: [C; 4] = if self.unit_history {
+                    [w[0], w[1], w[2], w[3]]
+                } else {
+                    std::array::from_fn(|k| w[k] * self.history)
+                };
                 let pr = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_t[k]).abs_channels()));
                 let pn = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_n[k]).abs_channels()));
                 let (first, nulls) = self.null_lanes(b, pr, pn);
@@ -469,6 +476,7 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticDistanceSampler<C, M>
             scales: Vec4::ONE,
             inv_rate: 0.0,
             history,
+            unit_history: history == C::splat_channels(1.0),
             probabilities: self.probabilities,
             outcome: Outcome::Walking,
             // Pieces lie inside [0, t_max]: only an infinite t_max can bring an infinite
@@ -893,6 +901,7 @@ mod tests {
             scales: Vec4::ONE,
             inv_rate: 1.0 / rate,
             history: Rgb::splat_channels(1.0),
+            unit_history: true,
             probabilities: SpectralProbabilities::HistoryAwareAverage,
             outcome: Outcome::Walking,
             u_split: 0.5,
