@@ -14,7 +14,7 @@
 //! RGB medium whose largest channel is the grey one: `rgb-ratio` (every channel's ratio
 //! tracking), `rgb-spectral` (spectral tracking, history-aware average), `rgb-spectral-max`,
 //! `rgb-hero` (hero + spectral MIS); `interleaved-rgb` alternates grey ratio, grey delta,
-//! RGB ratio and RGB spectral tracking; the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
+//! RGB ratio, RGB spectral tracking (both probabilities) and hero MIS; the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
 //! extinction multiplied by `SCALE` (default 1: peak `mu_t = 15`) under a `CELLS^3` majorant
 //! grid (default 1: one global majorant), on 256 fixed rays. Collisions are counted with
 //! `Counting` in a separate pass. Without `--once` the workload runs 7 more times and the best
@@ -142,8 +142,9 @@ fn counted_rgb(which: &str, n: usize, medium: &Tinted<&Counting<&Grid>, Rgb>, ra
     chromatic(which, n, medium, rays)
 }
 
-/// Grey ratio and delta tracking and RGB ratio and spectral tracking, alternated over 15
-/// rounds (best and median ns per tentative collision of each).
+/// Grey ratio and delta tracking and RGB ratio tracking, spectral tracking (both
+/// probabilities) and hero + spectral MIS, alternated over 15 rounds (best and median ns per
+/// tentative collision of each, and the best of each over grey delta).
 fn interleaved_rgb(n: usize, grid: &Grid, rays: &[Ray]) {
     let rgb = tinted(grid.clone());
     let names = [
@@ -151,6 +152,7 @@ fn interleaved_rgb(n: usize, grid: &Grid, rays: &[Ray]) {
         "delta",
         "rgb-ratio",
         "rgb-spectral",
+        "rgb-spectral-max",
         "rgb-hero",
     ];
     let elements: Vec<f64> = names
@@ -187,6 +189,15 @@ fn interleaved_rgb(n: usize, grid: &Grid, rays: &[Ray]) {
             t[t.len() / 2]
         );
     }
+    let delta = times[1][0];
+    let ratio = times[0][0];
+    println!(
+        "best / grey: rgb-ratio {:.3} (of ratio without roulette), rgb-spectral {:.3}, rgb-spectral-max {:.3}, rgb-hero {:.3} (of delta)",
+        times[2][0] / ratio,
+        times[3][0] / delta,
+        times[4][0] / delta,
+        times[5][0] / delta
+    );
 }
 
 /// `n` estimates cycling over `rays` (the estimator chosen once, outside the loop, and no

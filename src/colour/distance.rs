@@ -279,17 +279,21 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                 let (first, nulls) = self.null_lanes(b, pr, pn);
                 each_lane(nulls, |k| {
                     let mu_n = rate - b.coefficients.lane(k).mu_t();
-                    self.weight = self.weight * mu_n * self.inv_rate;
+                    self.weight = self.weight * (mu_n * self.inv_rate);
                 });
                 self.stop_lane(b, first, pr, pn)
             }
             SpectralProbabilities::HistoryAwareAverage => {
                 let mu_t: [C; 4] = std::array::from_fn(|k| b.coefficients.lane(k).mu_t());
                 let mu_n = mu_t.map(|m| rate - m);
-                // w[k]: the per-channel weights before lane k if lanes 0..k were null.
+                // w[k]: the per-channel weights before lane k if lanes 0..k were null. The
+                // null factors `mu_n / mu_bar` are formed first, independently, so that the
+                // chain from one lane's weights to the next is one product, not two (the
+                // next batch's probabilities wait on it).
+                let factors = mu_n.map(|m| m * self.inv_rate);
                 let mut w = [self.weight; 5];
                 for k in 0..4 {
-                    w[k + 1] = w[k] * mu_n[k] * self.inv_rate;
+                    w[k + 1] = w[k] * factors[k];
                 }
                 // A lone flight's history is 1: its products (exact) are left out.
                 let h: [C; 4] = if self.unit_history {
@@ -408,7 +412,7 @@ impl<C: Channels> SpectralVisitor<C> {
             return Step::Stop;
         }
         // w_c <- w_c mu_n_c / (mu_bar P_n), P_n = pn / total, as (w mu_n / mu_bar) (total / pn).
-        self.weight = self.weight * mu_n * self.inv_rate;
+        self.weight = self.weight * (mu_n * self.inv_rate);
         self.scales.x *= total / pn;
         Step::Continue
     }
