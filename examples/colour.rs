@@ -276,7 +276,7 @@ fn main() {
          not confirmed on these media.** Per estimate, spectral MIS matches independent \
          tracking only where the channels agree (`r = 1`, ratio near 1); at `r = 10` and \
          `100` its MSE is 8x to 13x higher. At equal time it wins only at `r = 1` (1.3x to \
-         1.7x on the box over the runs so far, about 3x on the cloud, where one walk replaces three): one distance for all \
+         1.9x on the box over the runs so far, about 3x on the cloud, where one walk replaces three): one distance for all \
          channels cannot give the thin channel its escape and the dense one its collision in \
          the same sample, and the balance heuristic's weights (in `[0, 3]`) carry that as \
          variance. Independent tracking gives each channel its own pdf (weight 1, near the \
@@ -287,7 +287,7 @@ fn main() {
          long paths the three-walk cost of independent tracking grows, which this page \
          does not measure.\n\
          - **Hero + spectral MIS and spectral tracking with history-aware average \
-         probabilities coincide** (equal MSE to three digits): with weights `w_c` that are \
+         probabilities coincide** (equal MSE within the sampling noise of these tables, a few percent): with weights `w_c` that are \
          pdf ratios, `P_r = sum_c w_c mu_t_c / (mu_bar sum_c w_c)` is the hero's real-event \
          probability averaged over a hero drawn in proportion to `w_c`, so the two are one \
          estimator in distribution, drawn two ways.\n\
