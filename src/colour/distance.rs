@@ -192,7 +192,8 @@ struct SpectralVisitor<C> {
     unit_history: bool,
     probabilities: SpectralProbabilities,
     outcome: Outcome<C>,
-    /// A uniform for the split on an infinite piece (at most one per walk, the last).
+    /// A uniform for the split on an infinite piece (at most one per walk, the last); drawn
+    /// only for an infinite `t_max` (the pieces lie inside `[0, t_max]`), NaN otherwise.
     u_split: f32,
     /// Whether the piece being walked is infinite (set on entering it).
     infinite_piece: bool,
@@ -212,6 +213,10 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
             // escape with probability q, the zero channels' share of |w|, weights
             // w_c 1[mu_c = 0] / q; else track only the others, weights w_c 1[mu_c > 0] / (1 - q)
             // (which keeps P_r above zero, so the walk ends).
+            debug_assert!(
+                !self.u_split.is_nan(),
+                "an infinite piece on a walk of finite t_max: the medium's pieces must lie in [0, t_max]"
+            );
             let across = across_infinite(segment);
             let h = self.weight * self.history;
             let total = h.abs_channels().sum_channels();
@@ -488,7 +493,7 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticDistanceSampler<C, M>
             u_split: if t_max == f32::INFINITY {
                 crate::random::uniform(rng)
             } else {
-                0.0
+                f32::NAN
             },
             infinite_piece: false,
         };
