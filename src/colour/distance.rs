@@ -309,7 +309,14 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                 let pr = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_t[k]).abs_channels()));
                 let pn = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_n[k]).abs_channels()));
                 let (first, nulls) = self.null_lanes(b, pr, pn);
-                self.weight = w[nulls];
+                // Chosen in registers (an index into `w` would store all five).
+                self.weight = match nulls {
+                    0 => w[0],
+                    1 => w[1],
+                    2 => w[2],
+                    3 => w[3],
+                    _ => w[4],
+                };
                 self.stop_lane(b, first, pr, pn)
             }
         }
