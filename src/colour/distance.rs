@@ -1,5 +1,6 @@
 //! Chromatic free-flight sampling: one distance for every channel, per-channel weights.
 
+use super::lanes::{each_lane, lane_of};
 use super::walk::{ChromaticBatch, ChromaticCollision, ChromaticVisitor, walk_chromatic};
 use super::{Channels, ChromaticCoefficients, ChromaticLanes, ChromaticMedium, ChromaticSegment};
 use crate::Ray;
@@ -177,17 +178,25 @@ struct SpectralVisitor<C> {
     /// The weights are `scale * weight`: the per-channel part carries the null factors
     /// `mu_n_c / mu_bar` (no division, so the history-aware probabilities, which depend only
     /// on the ratios between channels, wait on two multiplications per collision, not on a
-    /// division), the scalar part the `1 / P_n` (off that dependency chain).
+    /// division), the scalar part the `1 / P_n` (off that dependency chain), kept as four
+    /// partial products, one per lane of a batch (a batch multiplies its null lanes' factors
+    /// in lane-wise; single collisions multiply into lane 0), multiplied together only where
+    /// the weights are read ([`SpectralVisitor::scale`]).
     weight: C,
-    scale: f32,
+    scales: Vec4,
     inv_rate: f32,
     /// The path's throughput before this flight (the history-aware probabilities weigh the
     /// channels by `history * weight`; `1` for a lone flight).
     history: C,
+    /// Whether `history` is `1` in every channel.
+    unit_history: bool,
     probabilities: SpectralProbabilities,
     outcome: Outcome<C>,
-    /// A uniform for the split on an infinite piece (at most one per walk, the last).
+    /// A uniform for the split on an infinite piece (at most one per walk, the last); drawn
+    /// only for an infinite `t_max` (the pieces lie inside `[0, t_max]`), NaN otherwise.
     u_split: f32,
+    /// Whether the piece being walked is infinite (set on entering it).
+    infinite_piece: bool,
 }
 
 impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
@@ -197,12 +206,17 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
         if rate.is_nan() || rate <= 0.0 {
             return SegmentAction::Skip;
         }
-        if segment.t_max == f32::INFINITY {
+        self.infinite_piece = segment.t_max == f32::INFINITY;
+        if self.infinite_piece {
             // An infinite piece, constant in every channel: a channel with mu_c = 0 crosses it
             // (T = 1), the others collide on it for sure (T = 0). One sample of that split:
             // escape with probability q, the zero channels' share of |w|, weights
             // w_c 1[mu_c = 0] / q; else track only the others, weights w_c 1[mu_c > 0] / (1 - q)
             // (which keeps P_r above zero, so the walk ends).
+            debug_assert!(
+                !self.u_split.is_nan(),
+                "an infinite piece on a walk of finite t_max: the medium's pieces must lie in [0, t_max]"
+            );
             let across = across_infinite(segment);
             let h = self.weight * self.history;
             let total = h.abs_channels().sum_channels();
@@ -211,12 +225,12 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                 let q = zero / total;
                 if self.u_split < q {
                     self.weight = self.weight * across;
-                    self.scale *= q.recip();
+                    self.scales.x *= q.recip();
                     self.outcome = Outcome::Escaped;
                     return SegmentAction::Stop;
                 }
                 self.weight = self.weight * (C::splat_channels(1.0) - across);
-                self.scale *= (1.0 - q).recip();
+                self.scales.x *= (1.0 - q).recip();
             }
         }
         self.inv_rate = rate.recip();
@@ -268,25 +282,41 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                     pn = pn.max((rate4 - mu_t).abs());
                 }
                 let (first, nulls) = self.null_lanes(b, pr, pn);
-                for k in 0..nulls {
+                each_lane(nulls, |k| {
                     let mu_n = rate - b.coefficients.lane(k).mu_t();
-                    self.weight = self.weight * mu_n * self.inv_rate;
-                }
+                    self.weight = self.weight * (mu_n * self.inv_rate);
+                });
                 self.stop_lane(b, first, pr, pn)
             }
             SpectralProbabilities::HistoryAwareAverage => {
                 let mu_t: [C; 4] = std::array::from_fn(|k| b.coefficients.lane(k).mu_t());
                 let mu_n = mu_t.map(|m| rate - m);
-                // w[k]: the per-channel weights before lane k if lanes 0..k were null.
+                // w[k]: the per-channel weights before lane k if lanes 0..k were null. The
+                // null factors `mu_n / mu_bar` are formed first, independently, so that the
+                // chain from one lane's weights to the next is one product, not two (the
+                // next batch's probabilities wait on it).
+                let factors = mu_n.map(|m| m * self.inv_rate);
                 let mut w = [self.weight; 5];
                 for k in 0..4 {
-                    w[k + 1] = w[k] * mu_n[k] * self.inv_rate;
+                    w[k + 1] = w[k] * factors[k];
                 }
-                let h: [C; 4] = std::array::from_fn(|k| w[k] * self.history);
+                // A lone flight's history is 1: its products (exact) are left out.
+                let h: [C; 4] = if self.unit_history {
+                    [w[0], w[1], w[2], w[3]]
+                } else {
+                    std::array::from_fn(|k| w[k] * self.history)
+                };
                 let pr = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_t[k]).abs_channels()));
                 let pn = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_n[k]).abs_channels()));
                 let (first, nulls) = self.null_lanes(b, pr, pn);
-                self.weight = w[nulls];
+                // Chosen in registers (an index into `w` would store all five).
+                self.weight = match nulls {
+                    0 => w[0],
+                    1 => w[1],
+                    2 => w[2],
+                    3 => w[3],
+                    _ => w[4],
+                };
                 self.stop_lane(b, first, pr, pn)
             }
         }
@@ -294,6 +324,13 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
 }
 
 impl<C: Channels> SpectralVisitor<C> {
+    /// The scalar part of the weights: the product of the partial products.
+    #[inline(always)]
+    fn scale(&self) -> f32 {
+        let s = self.scales;
+        (s.x * s.y) * (s.z * s.w)
+    }
+
     /// The first lane of a batch where the scalar path stops (no weight left,
     /// `!(total > 0)`; real, `u total < pr` or `pn <= 0`; nothing left to collide with on an infinite
     /// piece, `pr = 0`), or `4`, and the number of null lanes before it; the null lanes'
@@ -306,17 +343,17 @@ impl<C: Channels> SpectralVisitor<C> {
         pn: Vec4,
     ) -> (usize, usize) {
         let total = pr + pn;
-        let mut stop = (total.cmpgt(Vec4::ZERO).bitmask() ^ 0b1111)
-            | (Vec4::from_array(*b.u) * total).cmplt(pr).bitmask()
-            | pn.cmple(Vec4::ZERO).bitmask();
-        if b.segment.t_max == f32::INFINITY {
+        let mut stop = (!total.cmpgt(Vec4::ZERO)
+            | (Vec4::from_array(*b.u) * total).cmplt(pr)
+            | pn.cmple(Vec4::ZERO))
+        .bitmask();
+        if self.infinite_piece {
             stop |= pr.cmpeq(Vec4::ZERO).bitmask();
         }
         let first = (stop & ((1 << b.lanes) - 1)).trailing_zeros() as usize;
         let nulls = first.min(b.lanes);
         let null_lane = Vec4::new(0.0, 1.0, 2.0, 3.0).cmplt(Vec4::splat(nulls as f32));
-        let factors = Vec4::select(null_lane, total / pn, Vec4::ONE);
-        self.scale *= (factors.x * factors.y) * (factors.z * factors.w);
+        self.scales *= Vec4::select(null_lane, total / pn, Vec4::ONE);
         (first, nulls)
     }
 
@@ -332,8 +369,9 @@ impl<C: Channels> SpectralVisitor<C> {
         (first < b.lanes).then(|| {
             let c = b.coefficients.lane(first);
             let mu_n = C::splat_channels(b.rate) - c.mu_t();
-            let (pr, pn) = (pr.to_array()[first], pn.to_array()[first]);
-            let step = self.decide(pr, pn, b.u[first], b.rate, mu_n, &c, b.segment);
+            let (pr, pn) = (lane_of(pr, first), lane_of(pn, first));
+            let u = lane_of(Vec4::from_array(*b.u), first);
+            let step = self.decide(pr, pn, u, b.rate, mu_n, &c, b.segment);
             debug_assert_eq!(step, Step::Stop);
             first
         })
@@ -367,7 +405,7 @@ impl<C: Channels> SpectralVisitor<C> {
         if u * total < pr || pn <= 0.0 {
             self.outcome = Outcome::Hit {
                 coefficients: *coefficients,
-                weight: self.weight * coefficients.mu_t() * (self.scale * total / (rate * pr)),
+                weight: self.weight * coefficients.mu_t() * (self.scale() * total / (rate * pr)),
             };
             return Step::Stop;
         }
@@ -379,8 +417,8 @@ impl<C: Channels> SpectralVisitor<C> {
             return Step::Stop;
         }
         // w_c <- w_c mu_n_c / (mu_bar P_n), P_n = pn / total, as (w mu_n / mu_bar) (total / pn).
-        self.weight = self.weight * mu_n * self.inv_rate;
-        self.scale *= total / pn;
+        self.weight = self.weight * (mu_n * self.inv_rate);
+        self.scales.x *= total / pn;
         Step::Continue
     }
 }
@@ -444,15 +482,23 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticDistanceSampler<C, M>
     ) -> ChromaticFreeFlight<C> {
         let mut v = SpectralVisitor {
             weight: C::splat_channels(1.0),
-            scale: 1.0,
+            scales: Vec4::ONE,
             inv_rate: 0.0,
             history,
+            unit_history: history == C::splat_channels(1.0),
             probabilities: self.probabilities,
             outcome: Outcome::Walking,
-            u_split: crate::random::uniform(rng),
+            // Pieces lie inside [0, t_max]: only an infinite t_max can bring an infinite
+            // piece, the one place the split is made (no draw per flight otherwise).
+            u_split: if t_max == f32::INFINITY {
+                crate::random::uniform(rng)
+            } else {
+                f32::NAN
+            },
+            infinite_piece: false,
         };
         let end = walk_chromatic(medium, ray, t_max, rng, &mut v);
-        flight(ray, end, v.outcome, v.weight * v.scale)
+        flight(ray, end, v.outcome, v.weight * v.scale())
     }
 }
 
@@ -606,10 +652,10 @@ impl<C: Channels> ChromaticVisitor<C> for HeroVisitor<C> {
         let real = (Vec4::from_array(*b.u) * b.rate).cmplt(mu_t_h).bitmask();
         let first = (real & ((1 << b.lanes) - 1)).trailing_zeros() as usize;
         let rate = C::splat_channels(b.rate);
-        for k in 0..first.min(b.lanes) {
+        each_lane(first.min(b.lanes), |k| {
             let mu_n = rate - b.coefficients.lane(k).mu_t();
             self.pdfs = self.pdfs * (mu_n * self.inv_rate);
-        }
+        });
         if first < b.lanes {
             self.real(&b.coefficients.lane(first));
             return Some(first);
@@ -861,12 +907,14 @@ mod tests {
     fn visitor(rate: f32) -> SpectralVisitor<Rgb> {
         SpectralVisitor {
             weight: Rgb::splat_channels(1.0),
-            scale: 1.0,
+            scales: Vec4::ONE,
             inv_rate: 1.0 / rate,
             history: Rgb::splat_channels(1.0),
+            unit_history: true,
             probabilities: SpectralProbabilities::HistoryAwareAverage,
             outcome: Outcome::Walking,
             u_split: 0.5,
+            infinite_piece: false,
         }
     }
 
@@ -903,6 +951,6 @@ mod tests {
             }
             _ => panic!("expected a real collision"),
         }
-        assert!(v.scale.is_finite());
+        assert!(v.scale().is_finite());
     }
 }
