@@ -114,6 +114,19 @@ impl<M: Medium> Medium for ScaledMajorant<M> {
             factor: self.factor,
         }
     }
+
+    fn majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: crate::medium::Coarseness,
+    ) -> Self::Majorants<'_> {
+        ScaledMajorants {
+            inner: self.inner.majorants_with(ray, t_min, t_max, coarseness),
+            factor: self.factor,
+        }
+    }
 }
 
 forward_optical_depth!(ScaledMajorant, inner);

@@ -1,6 +1,6 @@
 //! The object-safe face of [`Medium`], for scenes that mix medium types.
 
-use super::{Coefficients, Coefficients4, MajorantSegment, Medium, Points4};
+use super::{Coarseness, Coefficients, Coefficients4, MajorantSegment, Medium, Points4};
 use crate::Ray;
 use glam::Vec3;
 
@@ -36,6 +36,29 @@ pub trait DynMedium {
         t_min: f32,
         t_max: f32,
     ) -> Box<dyn Iterator<Item = MajorantSegment> + '_>;
+    /// [`Medium::majorants_with`], boxed.
+    fn dyn_majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Box<dyn Iterator<Item = MajorantSegment> + '_>;
+    /// [`Medium::single_majorant`].
+    fn dyn_single_majorant(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Option<MajorantSegment>>;
+    /// [`Medium::single_majorant_with`].
+    fn dyn_single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<MajorantSegment>>;
 }
 
 impl<M: Medium> DynMedium for M {
@@ -59,6 +82,35 @@ impl<M: Medium> DynMedium for M {
     ) -> Box<dyn Iterator<Item = MajorantSegment> + '_> {
         Box::new(self.majorants(ray, t_min, t_max))
     }
+
+    fn dyn_majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Box<dyn Iterator<Item = MajorantSegment> + '_> {
+        Box::new(self.majorants_with(ray, t_min, t_max, coarseness))
+    }
+
+    fn dyn_single_majorant(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Option<MajorantSegment>> {
+        self.single_majorant(ray, t_min, t_max)
+    }
+
+    fn dyn_single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<MajorantSegment>> {
+        self.single_majorant_with(ray, t_min, t_max, coarseness)
+    }
 }
 
 impl Medium for dyn DynMedium + '_ {
@@ -81,5 +133,34 @@ impl Medium for dyn DynMedium + '_ {
 
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
         self.dyn_majorants(ray, t_min, t_max)
+    }
+
+    fn single_majorant(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Option<MajorantSegment>> {
+        self.dyn_single_majorant(ray, t_min, t_max)
+    }
+
+    fn majorants_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Self::Majorants<'_> {
+        self.dyn_majorants_with(ray, t_min, t_max, coarseness)
+    }
+
+    fn single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<MajorantSegment>> {
+        self.dyn_single_majorant_with(ray, t_min, t_max, coarseness)
     }
 }

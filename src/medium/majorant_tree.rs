@@ -72,25 +72,30 @@ impl Default for Coarseness {
     }
 }
 
-/// One node of the pyramid: its bound and its spread (see [`MajorantTree`]).
+/// One node of the pyramid: its bound, its spread and its parent's (see [`MajorantTree`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Node {
     bound: CellBound,
     spread: f32,
+    /// The parent's spread (infinite at the root): the walk climbs into the parent of a node
+    /// it steps into when this is small enough, with no second fetch.
+    parent_spread: f32,
 }
 
-/// One level of the pyramid.
-#[derive(Clone, Debug)]
+/// One level of the pyramid: where its nodes start in [`MajorantTree`]'s one array, its
+/// resolution and its linear-index strides `[1, rx, rx ry]`.
+#[derive(Clone, Copy, Debug)]
 struct Level {
+    offset: usize,
     resolution: [i32; 3],
-    nodes: Vec<Node>,
+    strides: [i32; 3],
 }
 
 impl Level {
+    /// The index of node `c` in the tree's array.
     #[inline(always)]
-    fn node(&self, c: [i32; 3]) -> Node {
-        let [rx, ry, _] = self.resolution;
-        self.nodes[((c[2] * ry + c[1]) * rx + c[0]) as usize]
+    fn index(&self, c: [i32; 3]) -> usize {
+        self.offset + (c[0] + c[1] * self.strides[1] + c[2] * self.strides[2]) as usize
     }
 }
 
@@ -240,6 +245,8 @@ fn mean_chord(side: Vec3) -> f32 {
 /// ```
 #[derive(Clone)]
 pub struct MajorantTree {
+    /// Every level's nodes, level `0` (the cells) first, x fastest within a level.
+    nodes: Vec<Node>,
     levels: Vec<Level>,
     /// The fine cell resolution.
     resolution: [i32; 3],
@@ -262,19 +269,14 @@ impl MajorantTree {
     pub(crate) fn new(cells: &[CellBound], resolution: [usize; 3], bounds: Aabb) -> Self {
         let res = resolution.map(|m| m as i32);
         let cell_size = bounds.extent() / Vec3::new(res[0] as f32, res[1] as f32, res[2] as f32);
-        // Per node: its bound and what its spread is made of.
-        let mut spans: Vec<Span> = cells.iter().map(|&c| Span::cell(c)).collect();
-        let mut levels = vec![Level {
-            resolution: res,
-            nodes: cells
-                .iter()
-                .map(|&bound| Node { bound, spread: 0.0 })
-                .collect(),
-        }];
-        let mut dims = res;
+        // Per level, per node: its bound and what its spread is made of.
+        let mut spans: Vec<Vec<Span>> = vec![cells.iter().map(|&c| Span::cell(c)).collect()];
+        let mut dims = vec![res];
         let mut scale = 1.0f32;
-        while dims != [1, 1, 1] {
-            let up = dims.map(|n| (n + 1) / 2);
+        while dims[dims.len() - 1] != [1, 1, 1] {
+            let below = dims[dims.len() - 1];
+            let fine = &spans[spans.len() - 1];
+            let up = below.map(|n| (n + 1) / 2);
             scale *= 2.0;
             let side = (cell_size * scale).min(bounds.extent());
             let chord = mean_chord(side);
@@ -285,9 +287,9 @@ impl MajorantTree {
                         let mut acc = Span::EMPTY;
                         for k in 0..8 {
                             let c = [2 * x + (k & 1), 2 * y + ((k >> 1) & 1), 2 * z + (k >> 2)];
-                            if (0..3).all(|a| c[a] < dims[a]) {
+                            if (0..3).all(|a| c[a] < below[a]) {
                                 acc = acc.join(
-                                    &spans[((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as usize],
+                                    &fine[((c[2] * below[1] + c[1]) * below[0] + c[0]) as usize],
                                 );
                             }
                         }
@@ -296,20 +298,33 @@ impl MajorantTree {
                     }
                 }
             }
+            spans.push(next);
+            dims.push(up);
+        }
+        let mut levels = Vec::with_capacity(dims.len());
+        let mut nodes = Vec::with_capacity(spans.iter().map(Vec::len).sum());
+        for (l, (level, &d)) in spans.iter().zip(&dims).enumerate() {
+            let parent = |i: usize| {
+                let Some((up, &pd)) = spans.get(l + 1).zip(dims.get(l + 1)) else {
+                    return f32::INFINITY;
+                };
+                let i = i as i32;
+                let c = [i % d[0], (i / d[0]) % d[1], i / (d[0] * d[1])].map(|c| c >> 1);
+                up[((c[2] * pd[1] + c[1]) * pd[0] + c[0]) as usize].spread
+            };
             levels.push(Level {
-                resolution: up,
-                nodes: next
-                    .iter()
-                    .map(|s| Node {
-                        bound: s.bound,
-                        spread: s.spread,
-                    })
-                    .collect(),
+                offset: nodes.len(),
+                resolution: d,
+                strides: [1, d[0], d[0] * d[1]],
             });
-            spans = next;
-            dims = up;
+            nodes.extend(level.iter().enumerate().map(|(i, s)| Node {
+                bound: s.bound,
+                spread: if l == 0 { 0.0 } else { s.spread },
+                parent_spread: parent(i),
+            }));
         }
         Self {
+            nodes,
             levels,
             resolution: res,
             to_cell_scale: cell_size.recip(),
@@ -322,66 +337,98 @@ impl MajorantTree {
         self.levels.len()
     }
 
+    /// The root node.
+    #[inline(always)]
+    fn root_node(&self) -> Node {
+        self.nodes.last().copied().unwrap_or_default()
+    }
+
     /// The root's bound: the global majorant and minorant.
     pub fn root(&self) -> CellBound {
-        self.levels
-            .last()
-            .map_or_else(CellBound::default, |l| l.nodes[0].bound)
+        self.root_node().bound
     }
 
     /// Whether `coarseness` takes the root as it is: then the pieces along any ray are the
     /// one global piece.
     #[inline(always)]
     pub(crate) fn root_suffices(&self, coarseness: Coarseness) -> bool {
-        self.levels
-            .last()
-            .is_some_and(|l| l.nodes[0].spread <= coarseness.0)
+        self.root_node().spread <= coarseness.0
     }
 
     /// The pieces along `ray` over the clipped `[t0, t1]` (`t0 < t1`, inside the box), at
-    /// `coarseness`.
+    /// `coarseness`: the walk starts at the root, its far faces computed from the fine cell
+    /// index of each face plane, `t0 + (K - g0) / g_d`.
     pub(crate) fn walk(&self, ray: &Ray, t0: f32, t1: f32, coarseness: Coarseness) -> TreeWalk<'_> {
         let g0 = (ray.at(t0) * self.to_cell_scale + self.to_cell_offset).to_array();
         let gd = (ray.direction() * self.to_cell_scale).to_array();
         let top = self.levels.len() - 1;
+        // The root's side in fine cells (a power of two at least the resolution).
+        let side = (1i64 << top) as f32;
+        let mut step = [0; 3];
+        let mut t_next = [f32::INFINITY; 3];
+        let mut delta = [f32::INFINITY; 3];
+        let mut fixed = [0; 3];
+        for a in 0..3 {
+            let inv = gd[a].recip();
+            // An axis moves when a node's width in `t` is finite at every level (else the ray
+            // crosses no face of it over any distance an f32 walk reaches: it stays in the
+            // cell it starts in, as the flat DDA, whose face distance is then infinite).
+            if gd[a] != 0.0 && (inv * 2.0 * side).is_finite() {
+                step[a] = if gd[a] > 0.0 { 1 } else { -1 };
+                let face = if gd[a] > 0.0 { side } else { 0.0 };
+                t_next[a] = t0 + (face - g0[a]) * inv;
+                delta[a] = inv.abs() * side;
+            }
+            // `as` truncates and saturates: below 0 it may differ from the floor, but the
+            // clamp takes both to cell 0.
+            fixed[a] = (g0[a] as i32).clamp(0, self.resolution[a] - 1);
+        }
         let mut walk = TreeWalk {
-            tree: self,
-            g0,
-            gd,
-            inv: gd.map(f32::recip),
-            step: gd.map(|d| (d > 0.0) as i32 - (d < 0.0) as i32),
-            t0,
+            nodes: &self.nodes,
+            levels: &self.levels,
             level: top,
             c: [0; 3],
-            exit: [f32::INFINITY; 3],
+            index: self.levels[top].offset,
+            dims: [1; 3],
+            strides: [0; 3],
+            step,
+            fixed,
+            t_next,
+            delta,
             t: t0,
             t_end: t1,
             tolerance: coarseness.0,
             done: false,
         };
-        walk.set_exits();
+        walk.enter_level();
         walk
     }
 }
 
-/// The hierarchical DDA over a [`MajorantTree`].
+/// The hierarchical DDA over a [`MajorantTree`]: one Amanatides-Woo DDA per level, with
+/// incremental face distances (`t_next += dt`, `dt` the level's node width in `t`), which
+/// descends into the child holding the ray where a node is not good enough and climbs where
+/// the ray steps into a node whose parent is.
 #[derive(Clone)]
 pub(crate) struct TreeWalk<'a> {
-    tree: &'a MajorantTree,
-    /// The fine cell coordinate of the ray at `t0`.
-    g0: [f32; 3],
-    /// The direction in fine cell units per unit `t`.
-    gd: [f32; 3],
-    /// `1 / gd` (infinite on a zero component).
-    inv: [f32; 3],
-    step: [i32; 3],
-    t0: f32,
-    /// The current node: its level and coordinates there.
+    nodes: &'a [Node],
+    levels: &'a [Level],
+    /// The current node: its level, coordinates there, and index in `nodes`.
     level: usize,
     c: [i32; 3],
+    index: usize,
+    /// The current level's resolution, and its linear-index change per step on each axis.
+    dims: [i32; 3],
+    strides: [isize; 3],
+    /// `+-1` on an axis the ray moves along, `0` on one it does not.
+    step: [i32; 3],
+    /// The fine cell of the ray on an axis it does not move along.
+    fixed: [i32; 3],
     /// Where the ray crosses the current node's far face on each axis (infinite on an axis
     /// it does not move along).
-    exit: [f32; 3],
+    t_next: [f32; 3],
+    /// The current level's node width in `t` on each axis (infinite where it does not move).
+    delta: [f32; 3],
     /// Where the ray enters the current node.
     t: f32,
     t_end: f32,
@@ -401,105 +448,110 @@ impl fmt::Debug for TreeWalk<'_> {
 }
 
 impl TreeWalk<'_> {
-    /// The distance at which the ray crosses the fine face plane `k` of axis `a`.
+    /// Set the level's resolution, strides and the current node's index after a level change.
     #[inline(always)]
-    fn face(&self, a: usize, k: i32) -> f32 {
-        self.t0 + (k as f32 - self.g0[a]) * self.inv[a]
+    fn enter_level(&mut self) {
+        let level = self.levels[self.level];
+        self.dims = level.resolution;
+        self.strides = std::array::from_fn(|a| (self.step[a] * level.strides[a]) as isize);
+        self.index = level.index(self.c);
     }
 
-    /// The far-face distance of the current node on axis `a`.
+    /// Go down one level, into the child holding the ray at `t`: on each axis it moves
+    /// along, the near half of the node when the ray has not crossed the mid plane yet (its
+    /// crossing `t_next - dt / 2` is after `t`), else the far half, whose far face is the
+    /// node's; on the others, the half holding its fixed fine cell. The last node of a level
+    /// of odd resolution has no upper child: the ray is in the lower one (a point that
+    /// rounds past the box's upper face stays in the grid).
     #[inline(always)]
-    fn far_face(&self, a: usize) -> f32 {
-        match self.step[a] {
-            1 => self.face(
-                a,
-                ((self.c[a] + 1) << self.level).min(self.tree.resolution[a]),
-            ),
-            -1 => self.face(a, self.c[a] << self.level),
-            _ => f32::INFINITY,
-        }
-    }
-
-    /// The far-face distances of the current node on every axis.
-    #[inline]
-    fn set_exits(&mut self) {
-        self.exit = [self.far_face(0), self.far_face(1), self.far_face(2)];
-    }
-
-    /// Descend from the current node while it is not good enough; its bound. The children
-    /// are those holding the fine cell of the ray's point at `t` (clamped to the current
-    /// node, so a point that rounds across one of its faces stays in it; a child the ray
-    /// only grazes at `t` has its far face at `t` and yields an empty stretch), and the far
-    /// faces are computed once, at the level the descent stops.
-    #[inline]
-    fn resolve(&mut self) -> CellBound {
-        let node = self.tree.levels[self.level].node(self.c);
-        if self.level == 0 || node.spread <= self.tolerance {
-            return node.bound;
-        }
-        let dt = self.t - self.t0;
-        let fine: [i32; 3] = std::array::from_fn(|a| {
-            let lo = self.c[a] << self.level;
-            let hi = (((self.c[a] + 1) << self.level).min(self.tree.resolution[a])) - 1;
-            let g = if self.step[a] == 0 {
-                self.g0[a]
+    fn descend(&mut self) {
+        self.level -= 1;
+        let shift = self.level;
+        let dims = self.levels[self.level].resolution;
+        for a in 0..3 {
+            let child = if self.step[a] == 0 {
+                self.fixed[a] >> shift
             } else {
-                self.g0[a] + dt * self.gd[a]
+                let half = self.delta[a] * 0.5;
+                self.delta[a] = half;
+                let mid = self.t_next[a] - half;
+                let mut near = self.t < mid;
+                // The upper half is the far one moving up, the near one moving down.
+                let mut upper = near == (self.step[a] < 0);
+                if upper && 2 * self.c[a] + 1 >= dims[a] {
+                    // No upper child (the last node of an odd level): the ray is in the
+                    // lower one, the near one moving up, the far one moving down.
+                    upper = false;
+                    near = self.step[a] > 0;
+                }
+                if near {
+                    self.t_next[a] = mid;
+                }
+                2 * self.c[a] + upper as i32
             };
-            // `as` truncates and saturates (NaN to 0): below 0 it may differ from the floor,
-            // but the clamp (to at least 0) takes both to the same cell.
-            (g as i32).clamp(lo, hi)
-        });
-        let bound = loop {
-            self.level -= 1;
-            self.c = fine.map(|f| f >> self.level);
-            let node = self.tree.levels[self.level].node(self.c);
-            if self.level == 0 || node.spread <= self.tolerance {
-                break node.bound;
-            }
-        };
-        self.set_exits();
-        bound
+            self.c[a] = child.min(dims[a] - 1);
+        }
+        self.enter_level();
     }
 
-    /// Leave the current node: step to its neighbour along the ray (climbing while the step
-    /// leaves the parent too and the parent is good enough: a node's spread is at most its
-    /// parent's, so a parent that is not good enough has no ancestor that is), or end the
-    /// walk.
-    #[inline]
+    /// Go up one level, into the parent, which the ray entered where it entered the current
+    /// node (it stepped across the parent's face): on each axis it moves along, the parent's
+    /// far face is a node width further unless the node is in the parent's far half.
+    #[inline(always)]
+    fn climb(&mut self) {
+        for a in 0..3 {
+            if self.step[a] != 0 {
+                let far_half = (self.c[a] & 1 == 1) == (self.step[a] > 0);
+                if !far_half {
+                    self.t_next[a] += self.delta[a];
+                }
+                self.delta[a] *= 2.0;
+            }
+            self.c[a] >>= 1;
+        }
+        self.level += 1;
+        self.enter_level();
+    }
+
+    /// Descend from the current node while it is not good enough; its bound.
+    #[inline(always)]
+    fn resolve(&mut self) -> CellBound {
+        loop {
+            let node = self.nodes[self.index];
+            if self.level == 0 || node.spread <= self.tolerance {
+                return node.bound;
+            }
+            self.descend();
+        }
+    }
+
+    /// Leave the current node: step to its neighbour along the ray, then climb while the
+    /// node stepped into has a parent that is good enough (a node's spread is at most its
+    /// parent's, and every ancestor of the current node is not good enough, so only a step
+    /// across the parent's face can meet such a parent); or end the walk.
+    #[inline(always)]
     fn advance(&mut self) {
-        let exit = self.exit;
-        let a = if exit[1] < exit[0] { 1 } else { 0 };
-        let a = if exit[2] < exit[a] { 2 } else { a };
-        if exit[a] >= self.t_end {
+        let n = self.t_next;
+        let a = if n[1] < n[0] { 1 } else { 0 };
+        let a = if n[2] < n[a] { 2 } else { a };
+        if n[a] >= self.t_end {
             self.t = self.t_end;
             self.done = true;
             return;
         }
         let next = self.c[a] + self.step[a];
-        if next < 0 || next >= self.tree.levels[self.level].resolution[a] {
+        if next < 0 || next >= self.dims[a] {
+            // Out through a face of the box: the last node runs to the clipped end.
             self.t = self.t_end;
             self.done = true;
             return;
         }
-        self.t = self.t.max(exit[a]);
-        let mut old = self.c[a];
         self.c[a] = next;
-        let mut climbed = false;
-        while self.level + 1 < self.tree.levels.len() && (self.c[a] >> 1) != (old >> 1) {
-            let parent = self.c.map(|c| c >> 1);
-            if self.tree.levels[self.level + 1].node(parent).spread > self.tolerance {
-                break;
-            }
-            self.level += 1;
-            old >>= 1;
-            self.c = parent;
-            climbed = true;
-        }
-        if climbed {
-            self.set_exits();
-        } else {
-            self.exit[a] = self.far_face(a);
+        self.t = self.t.max(n[a]);
+        self.t_next[a] += self.delta[a];
+        self.index = self.index.wrapping_add_signed(self.strides[a]);
+        while self.nodes[self.index].parent_spread <= self.tolerance {
+            self.climb();
         }
     }
 
@@ -525,5 +577,121 @@ impl TreeWalk<'_> {
             }
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::uniform;
+
+    /// The bound the walk must give at fine cell coordinate `g`: descend from the root to
+    /// the first node that is good enough at `tolerance`, by the point alone.
+    fn reference(tree: &MajorantTree, g: Vec3, tolerance: f32) -> CellBound {
+        let fine: [i32; 3] =
+            std::array::from_fn(|a| (g[a].max(0.0) as i32).min(tree.resolution[a] - 1));
+        let mut level = tree.levels.len() - 1;
+        loop {
+            let node = tree.nodes[tree.levels[level].index(fine.map(|f| f >> level))];
+            if level == 0 || node.spread <= tolerance {
+                return node.bound;
+            }
+            level -= 1;
+        }
+    }
+
+    /// Cells of hashed bounds (a third vacuum, some runs of equal bounds) over `resolution`.
+    fn cells(resolution: [usize; 3], seed: u32) -> Vec<CellBound> {
+        let n = resolution.iter().product::<usize>();
+        (0..n)
+            .map(|i| {
+                let h = (i as u32 ^ seed).wrapping_mul(2_654_435_761).rotate_left(11) % 97;
+                let m = if h < 30 { 0.0 } else { (h / 8) as f32 };
+                CellBound {
+                    majorant: m,
+                    minorant: m * 0.5,
+                }
+            })
+            .collect()
+    }
+
+    /// Every piece's bound is the node the point descent finds at the piece's interior
+    /// points, the pieces are ordered and contiguous except over vacuum, and the walk ends at
+    /// the clipped end: on random rays, rays on node faces and edges (several levels' planes
+    /// at once), axis-parallel rays with `+-0.0` components, and rays starting inside.
+    #[test]
+    fn pieces_are_the_nodes_the_point_descent_finds() {
+        let mut rng = rand_pcg::Pcg64Mcg::new(17);
+        let mut u = move || uniform(&mut rng);
+        let bounds = Aabb::new(Vec3::new(-1.0, 0.0, 2.0), Vec3::new(3.0, 2.0, 3.0)).unwrap();
+        let mut checked = 0;
+        for (r, resolution) in [[16, 16, 16], [12, 5, 7], [1, 9, 2], [3, 1, 1], [32, 4, 8]]
+            .into_iter()
+            .enumerate()
+        {
+            let tree = MajorantTree::new(&cells(resolution, r as u32), resolution, bounds);
+            let res = Vec3::new(
+                resolution[0] as f32,
+                resolution[1] as f32,
+                resolution[2] as f32,
+            );
+            let cell = bounds.extent() / res;
+            for i in 0..3000 {
+                // Origins and targets on the lattice of level-2 node faces (fine index a
+                // multiple of 4) for some rays, anywhere for others.
+                let mut pick = |lattice: bool| {
+                    let g = Vec3::new(u(), u(), u()) * (res + 2.0) - 1.0;
+                    let g = if lattice { (g / 4.0).round() * 4.0 } else { g };
+                    bounds.min() + g * cell
+                };
+                let o = pick(i % 4 == 0);
+                let mut d = pick(i % 3 == 0) - o;
+                for a in 0..3 {
+                    if (i >> (a + 2)) % 5 == 0 {
+                        d[a] = if i % 2 == 0 { 0.0 } else { -0.0 };
+                    }
+                }
+                let Ok(ray) = Ray::new(o, d) else { continue };
+                let Some((t0, t1)) = bounds.clip_inside(&ray, 0.0, f32::INFINITY) else {
+                    continue;
+                };
+                let t0 = if i % 7 == 0 { 0.5 * (t0 + t1) } else { t0 };
+                if t0 >= t1 {
+                    continue;
+                }
+                for tolerance in [1e-30, 0.3, 2.0, 20.0] {
+                    if tree.root_suffices(Coarseness(tolerance)) {
+                        continue;
+                    }
+                    let mut walk = tree.walk(&ray, t0, t1, Coarseness(tolerance));
+                    let mut last = t0;
+                    while let Some(p) = walk.next_piece() {
+                        assert!(p.t_min >= last && p.t_min < p.t_max && p.t_max <= t1);
+                        last = p.t_max;
+                        let slack = 1e-4 * (p.t_max.abs() + 1.0);
+                        if p.t_max - p.t_min <= 2.0 * slack {
+                            continue;
+                        }
+                        // Fractions off every dyadic one: a ray through a node's edge touches
+                        // the nodes beyond the edge only there.
+                        for k in 1..8 {
+                            let f = (k as f32 * 0.618_034).fract();
+                            let t = p.t_min + slack + (p.t_max - p.t_min - 2.0 * slack) * f;
+                            let g = ray.at(t) * tree.to_cell_scale + tree.to_cell_offset;
+                            let want = reference(&tree, g, tolerance);
+                            assert_eq!(
+                                (p.majorant, p.minorant),
+                                (want.majorant, want.minorant),
+                                "{resolution:?} ray {i} {ray:?} tolerance {tolerance} at {t} \
+                                 in {p:?}"
+                            );
+                        }
+                        checked += 1;
+                    }
+                    assert!(walk.done && walk.t == t1);
+                }
+            }
+        }
+        assert!(checked > 20_000, "{checked}");
     }
 }
