@@ -356,43 +356,62 @@ impl MajorantTree {
     }
 
     /// The pieces along `ray` over the clipped `[t0, t1]` (`t0 < t1`, inside the box), at
-    /// `coarseness`: the walk starts at the root, its far faces computed from the fine cell
-    /// index of each face plane, `t0 + (K - g0) / g_d`.
+    /// `coarseness`: the walk starts at the node holding the start that is good enough (a
+    /// descent by the point), its far faces computed from their fine cell index, `t0 + (K -
+    /// g0) / g_d`.
     pub(crate) fn walk(&self, ray: &Ray, t0: f32, t1: f32, coarseness: Coarseness) -> TreeWalk<'_> {
         let g0 = (ray.at(t0) * self.to_cell_scale + self.to_cell_offset).to_array();
         let gd = (ray.direction() * self.to_cell_scale).to_array();
         let top = self.levels.len() - 1;
-        // The root's side in fine cells (a power of two at least the resolution).
-        let side = (1i64 << top) as f32;
+        // The fine cell of the start (`as` truncates and saturates: below 0 it may differ
+        // from the floor, but the clamp takes both to cell 0), and the node holding it that
+        // the walk starts at: the first on the way down from the root that is good enough.
+        let fine: [i32; 3] =
+            std::array::from_fn(|a| (g0[a] as i32).clamp(0, self.resolution[a] - 1));
+        let mut level = top;
+        while level > 0 {
+            let node = self.nodes[self.levels[level].index(fine.map(|f| f >> level))];
+            if node.spread <= coarseness.0 {
+                break;
+            }
+            level -= 1;
+        }
+        let c = fine.map(|f| f >> level);
+        // The node's width in fine cells (a power of two).
+        let width = (1i64 << level) as f32;
         let mut step = [0; 3];
         let mut t_next = [f32::INFINITY; 3];
         let mut delta = [f32::INFINITY; 3];
-        let mut fixed = [0; 3];
         for a in 0..3 {
             let inv = gd[a].recip();
             // An axis moves when a node's width in `t` is finite at every level (else the ray
             // crosses no face of it over any distance an f32 walk reaches: it stays in the
-            // cell it starts in, as the flat DDA, whose face distance is then infinite).
-            if gd[a] != 0.0 && (inv * 2.0 * side).is_finite() {
-                step[a] = if gd[a] > 0.0 { 1 } else { -1 };
-                let face = if gd[a] > 0.0 { side } else { 0.0 };
+            // cell it starts in, as in the flat DDA, whose face distance is then infinite).
+            let root_width = (1i64 << top) as f32;
+            if gd[a] != 0.0 && (inv * 2.0 * root_width).is_finite() {
+                // The far face's fine index: the node's upper face moving up, its lower one
+                // moving down (a point that truncates onto the lower face moving down starts
+                // with an empty stretch there).
+                let (up, face) = if gd[a] > 0.0 {
+                    (1, (c[a] + 1) as f32 * width)
+                } else {
+                    (-1, c[a] as f32 * width)
+                };
+                step[a] = up;
                 t_next[a] = t0 + (face - g0[a]) * inv;
-                delta[a] = inv.abs() * side;
+                delta[a] = inv.abs() * width;
             }
-            // `as` truncates and saturates: below 0 it may differ from the floor, but the
-            // clamp takes both to cell 0.
-            fixed[a] = (g0[a] as i32).clamp(0, self.resolution[a] - 1);
         }
         let mut walk = TreeWalk {
             nodes: &self.nodes,
             levels: &self.levels,
-            level: top,
-            c: [0; 3],
-            index: self.levels[top].offset,
+            level,
+            c,
+            index: 0,
             dims: [1; 3],
             strides: [0; 3],
             step,
-            fixed,
+            fixed: fine,
             t_next,
             delta,
             t: t0,
@@ -556,7 +575,7 @@ impl TreeWalk<'_> {
     }
 
     /// The next run of nodes with equal bounds and a non-zero majorant.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn next_piece(&mut self) -> Option<MajorantSegment> {
         while !self.done {
             let bound = self.resolve();
@@ -605,7 +624,10 @@ mod tests {
         let n = resolution.iter().product::<usize>();
         (0..n)
             .map(|i| {
-                let h = (i as u32 ^ seed).wrapping_mul(2_654_435_761).rotate_left(11) % 97;
+                let h = (i as u32 ^ seed)
+                    .wrapping_mul(2_654_435_761)
+                    .rotate_left(11)
+                    % 97;
                 let m = if h < 30 { 0.0 } else { (h / 8) as f32 };
                 CellBound {
                     majorant: m,
