@@ -1,7 +1,8 @@
 //! What a wrapper that changes only the majorants of a medium forwards unchanged: the lookups
 //! (`coefficients`, `coefficients_x4`, `VECTORISED_LOOKUP`), the emission, and the closed-form
 //! optical depth. One definition for `canonical::ScaledMajorant` and
-//! [`super::StochasticMajorant`].
+//! [`super::StochasticMajorant`] (and the closed form for [`super::AtCoarseness`], whose
+//! lookups are always inlined).
 
 /// Inside `impl Medium for Wrapper<M>`: `VECTORISED_LOOKUP`, `coefficients`,
 /// `coefficients_x4` and `emission` of the medium in field `$inner`.

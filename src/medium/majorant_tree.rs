@@ -5,7 +5,7 @@
 use super::MajorantSegment;
 use super::majorant_grid::CellBound;
 use crate::{Aabb, Ray};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use std::fmt;
 
 /// How coarse a tracker wants its majorant pieces: the most extra tentative collisions a
@@ -248,8 +248,9 @@ pub struct MajorantTree {
     /// Every level's nodes, level `0` (the cells) first, x fastest within a level.
     nodes: Vec<Node>,
     levels: Vec<Level>,
-    /// The fine cell resolution.
+    /// The fine cell resolution, and its last cell per axis as floats.
     resolution: [i32; 3],
+    last_cell: Vec3A,
     to_cell_scale: Vec3,
     to_cell_offset: Vec3,
 }
@@ -327,6 +328,7 @@ impl MajorantTree {
             nodes,
             levels,
             resolution: res,
+            last_cell: Vec3A::new(res[0] as f32, res[1] as f32, res[2] as f32) - Vec3A::ONE,
             to_cell_scale: cell_size.recip(),
             to_cell_offset: -bounds.min() / cell_size,
         }
@@ -360,68 +362,66 @@ impl MajorantTree {
     /// descent by the point), its far faces computed from their fine cell index, `t0 + (K -
     /// g0) / g_d`.
     pub(crate) fn walk(&self, ray: &Ray, t0: f32, t1: f32, coarseness: Coarseness) -> TreeWalk<'_> {
-        let g0 = (ray.at(t0) * self.to_cell_scale + self.to_cell_offset).to_array();
-        let gd = (ray.direction() * self.to_cell_scale).to_array();
+        let g0 = Vec3A::from(ray.at(t0)) * Vec3A::from(self.to_cell_scale)
+            + Vec3A::from(self.to_cell_offset);
+        let gd = Vec3A::from(ray.direction()) * Vec3A::from(self.to_cell_scale);
+        let inv = gd.recip();
         let top = self.levels.len() - 1;
-        // The fine cell of the start (`as` truncates and saturates: below 0 it may differ
-        // from the floor, but the clamp takes both to cell 0), and the node holding it that
-        // the walk starts at: the first on the way down from the root that is good enough.
-        let fine: [i32; 3] =
-            std::array::from_fn(|a| (g0[a] as i32).clamp(0, self.resolution[a] - 1));
-        let mut level = top;
-        while level > 0 {
-            let node = self.nodes[self.levels[level].index(fine.map(|f| f >> level))];
-            if node.spread <= coarseness.0 {
-                break;
-            }
+        // The fine cell of the start (clamped to the grid first: a NaN goes to `0`), and the
+        // node holding it that the walk starts at: the first on the way down from the root
+        // that is good enough.
+        let g = g0.max(Vec3A::ZERO).min(self.last_cell).to_array();
+        let fine: [i32; 3] = g.map(|g| g as i32);
+        // (The root is not good enough, or the walk would not be asked for.)
+        let mut level = top.saturating_sub(1);
+        while level > 0
+            && self.nodes[self.levels[level].index(fine.map(|f| f >> level))].spread > coarseness.0
+        {
             level -= 1;
         }
         let c = fine.map(|f| f >> level);
-        // The node's width in fine cells (a power of two).
-        let width = (1i64 << level) as f32;
-        let mut step = [0; 3];
-        let mut t_next = [f32::INFINITY; 3];
-        let mut delta = [f32::INFINITY; 3];
-        for a in 0..3 {
-            let inv = gd[a].recip();
-            // An axis moves when a node's width in `t` is finite at every level (else the ray
-            // crosses no face of it over any distance an f32 walk reaches: it stays in the
-            // cell it starts in, as in the flat DDA, whose face distance is then infinite).
-            let root_width = (1i64 << top) as f32;
-            if gd[a] != 0.0 && (inv * 2.0 * root_width).is_finite() {
-                // The far face's fine index: the node's upper face moving up, its lower one
-                // moving down (a point that truncates onto the lower face moving down starts
-                // with an empty stretch there).
-                let (up, face) = if gd[a] > 0.0 {
-                    (1, (c[a] + 1) as f32 * width)
-                } else {
-                    (-1, c[a] as f32 * width)
-                };
-                step[a] = up;
-                t_next[a] = t0 + (face - g0[a]) * inv;
-                delta[a] = inv.abs() * width;
-            }
-        }
-        let mut walk = TreeWalk {
+        // An axis moves when a node's width in `t` is finite at every level (else the ray
+        // crosses no face of it over any distance an f32 walk reaches: it stays in the cell
+        // it starts in, as in the flat DDA, whose face distance is then infinite).
+        let (up, down) = (gd.cmpgt(Vec3A::ZERO), gd.cmplt(Vec3A::ZERO));
+        let moving = (up | down) & (inv * power_of_two(top + 1)).is_finite_mask();
+        // The far face's fine index: the node's upper face moving up, its lower one moving
+        // down (a point that truncates onto the lower face moving down starts with an empty
+        // stretch there); the node's width in fine cells is `2^level`.
+        let width = Vec3A::splat(power_of_two(level));
+        let corner = Vec3A::new(c[0] as f32, c[1] as f32, c[2] as f32);
+        let face = Vec3A::select(up, (corner + Vec3A::ONE) * width, corner * width);
+        let inf = Vec3A::INFINITY;
+        let t_next = Vec3A::select(moving, Vec3A::splat(t0) + (face - g0) * inv, inf);
+        let delta = Vec3A::select(moving, inv.abs() * width, inf);
+        let (up, down) = ((up & moving).bitmask(), (down & moving).bitmask());
+        let step: [i32; 3] =
+            std::array::from_fn(|a| ((up >> a) & 1) as i32 - ((down >> a) & 1) as i32);
+        let here = self.levels[level];
+        TreeWalk {
             nodes: &self.nodes,
             levels: &self.levels,
             level,
             c,
-            index: 0,
-            dims: [1; 3],
-            strides: [0; 3],
+            index: here.index(c),
+            dims: here.resolution,
+            strides: std::array::from_fn(|a| (step[a] * here.strides[a]) as isize),
             step,
             fixed: fine,
-            t_next,
-            delta,
+            t_next: t_next.into(),
+            delta: delta.into(),
             t: t0,
             t_end: t1,
             tolerance: coarseness.0,
             done: false,
-        };
-        walk.enter_level();
-        walk
+        }
     }
+}
+
+/// `2^k` as an f32, exactly (`k <= 127`).
+#[inline(always)]
+fn power_of_two(k: usize) -> f32 {
+    f32::from_bits((127 + k as u32) << 23)
 }
 
 /// The hierarchical DDA over a [`MajorantTree`]: one Amanatides-Woo DDA per level, with

@@ -5,6 +5,7 @@
 //! ([`MajorantSegment`]s). Media with a closed-form optical thickness also implement
 //! [`OpticalDepth`], which the analytic estimator and sampler require.
 
+mod at_coarseness;
 mod coefficients;
 mod density_scale;
 mod dyn_medium;
@@ -26,6 +27,7 @@ mod transformed;
 mod vol;
 mod voxel_blocks;
 
+pub use at_coarseness::AtCoarseness;
 pub use coefficients::Coefficients;
 pub use density_scale::{DensityScale, DensityScaleError};
 pub use dyn_medium::DynMedium;
