@@ -14,7 +14,8 @@
 //!
 //! `--count` runs `ESTIMATES` (default 64) estimates per probe ray of one estimator
 //! (`delta`, `decomposition`, `weighted`, `regular`) on one scene (`cloud`, `contrast`) at
-//! coarseness `C` (`global`: the one-cell majorant grid) in the function callgrind collects,
+//! coarseness `C` (`global`: the one-cell majorant grid; `Ck`: `C` keeping constant pieces
+//! apart, `Coarseness::keeping_constant`) in the function callgrind collects,
 //! and prints the lookups and pieces per estimate: instructions per estimate, exact and
 //! machine independent, where the time of the sweep is noisy on a shared host.
 //!
@@ -35,7 +36,9 @@ use volumetrics::scenes::{high_contrast, smooth_cloud};
 use volumetrics::transmittance::{DeltaTracking, RegularTracking, TransmittanceEstimator};
 
 const T_MAX: f32 = 2.0;
-const SWEEP: [f32; 9] = [0.0, 0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, f32::INFINITY];
+const SWEEP: [&str; 11] = [
+    "0", "0.125", "0.25", "0.5", "1", "2", "4", "8", "inf", "1k", "infk",
+];
 const ESTIMATORS: [&str; 4] = [
     "delta",
     "decomposition (escape)",
@@ -57,7 +60,7 @@ fn sweep(name: &str, grid: Grid, settings: Settings) -> Report {
     .chain(SWEEP.iter().map(|&c| {
         (
             format!("{name}, C = {c}"),
-            AtCoarseness::new(&grid, Coarseness::new(c).expect("valid")),
+            AtCoarseness::new(&grid, parse(c)),
         )
     }))
     .collect();
@@ -115,6 +118,13 @@ fn run<M: Medium>(estimator: &str, medium: &M, rays: &[Ray], n: usize) -> f32 {
     sum
 }
 
+/// A coarseness `C`, or `Ck` for `C` keeping constant pieces apart.
+fn parse(c: &str) -> Coarseness {
+    let (c, keep) = c.strip_suffix('k').map_or((c, false), |c| (c, true));
+    let c = Coarseness::new(c.parse().expect("C")).expect("valid");
+    if keep { c.keeping_constant() } else { c }
+}
+
 /// `--count SCENE ESTIMATOR C [ESTIMATES]`: see the module documentation.
 fn count(args: &[String]) {
     let arg = |i: usize| args.get(i).map(String::as_str);
@@ -126,7 +136,7 @@ fn count(args: &[String]) {
     let estimator = arg(1).expect("ESTIMATOR");
     let (cells, coarseness) = match arg(2).expect("C") {
         "global" => (1, Coarseness::FINEST),
-        c => (16, Coarseness::new(c.parse().expect("C")).expect("valid")),
+        c => (16, parse(c)),
     };
     let n: usize = arg(3).map_or(64, |n| n.parse().expect("ESTIMATES"));
     let grid = grid.with_majorant_resolution([cells; 3]).expect("valid");

@@ -2,9 +2,9 @@ use super::event_probabilities::EventProbabilities;
 use super::weighted::WeightedWalk;
 use super::{DistanceSampler, FreeFlight};
 use crate::Ray;
-use crate::medium::{Coefficients, MajorantSegment, Medium};
+use crate::medium::{Coarseness, Coefficients, MajorantSegment, Medium};
 use crate::random::standard_exponential;
-use crate::track::{SegmentAction, Step, TentativeCollision, TrackVisitor, WalkEnd, walk};
+use crate::track::{SegmentAction, Step, TentativeCollision, TrackVisitor, WalkEnd, walk_with};
 use crate::transmittance::Control;
 use rand::Rng;
 use std::fmt;
@@ -213,7 +213,7 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for DecompositionTracking {
             control_collision: false,
             residual: WeightedWalk::new(EventProbabilities::Proportional),
         };
-        match walk(medium, ray, t_max, rng, &mut state) {
+        match walk_with(medium, ray, t_max, Coarseness::BALANCED, rng, &mut state) {
             // Neither a residual collision nor a dead weight: the control's collision.
             WalkEnd::Stopped { t }
                 if state.control_collision

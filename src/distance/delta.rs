@@ -1,7 +1,7 @@
 use super::{DistanceSampler, FreeFlight};
 use crate::Ray;
-use crate::medium::Medium;
-use crate::track::{WalkEnd, walk};
+use crate::medium::{Coarseness, Medium};
+use crate::track::{WalkEnd, walk_with};
 use crate::transmittance::delta::RealCollision;
 use rand::Rng;
 
@@ -37,7 +37,8 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for DeltaFlight {
         rng: &mut R,
     ) -> FreeFlight {
         let mut real = RealCollision::default();
-        match (walk(medium, ray, t_max, rng, &mut real), real.hit) {
+        let end = walk_with(medium, ray, t_max, Coarseness::BALANCED, rng, &mut real);
+        match (end, real.hit) {
             (WalkEnd::Stopped { t }, Some((point, coefficients))) => FreeFlight::Collision {
                 t,
                 point,

@@ -1,8 +1,8 @@
 use super::event_probabilities::{Event, EventProbabilities};
 use super::{DistanceSampler, FreeFlight};
 use crate::Ray;
-use crate::medium::{Coefficients, Medium};
-use crate::track::{Step, TentativeCollision, TrackVisitor, WalkEnd, walk};
+use crate::medium::{Coarseness, Coefficients, Medium};
+use crate::track::{Step, TentativeCollision, TrackVisitor, WalkEnd, walk_with};
 use glam::Vec3;
 use rand::Rng;
 use std::fmt;
@@ -189,7 +189,7 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for WeightedDeltaTracking {
         rng: &mut R,
     ) -> FreeFlight {
         let mut state = WeightedWalk::new(self.probabilities);
-        let end = walk(medium, ray, t_max, rng, &mut state);
+        let end = walk_with(medium, ray, t_max, Coarseness::BALANCED, rng, &mut state);
         state.flight(end)
     }
 }

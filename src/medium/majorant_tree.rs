@@ -22,7 +22,11 @@ use std::fmt;
 /// assert!(Coarseness::new(f32::NAN).is_err());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
-pub struct Coarseness(f32);
+pub struct Coarseness {
+    extra: f32,
+    /// Whether a node that holds a constant cell is taken only when it is uniform.
+    keep_constant: bool,
+}
 
 /// A [`Coarseness`] that is negative or not a number.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -38,21 +42,56 @@ impl std::error::Error for CoarsenessError {}
 
 impl Coarseness {
     /// The finest pieces the medium has (a majorant grid's cells).
-    pub const FINEST: Coarseness = Coarseness(0.0);
+    pub const FINEST: Coarseness = Coarseness::at(0.0);
     /// One piece for the whole medium where it can (a global majorant).
-    pub const COARSEST: Coarseness = Coarseness(f32::INFINITY);
+    pub const COARSEST: Coarseness = Coarseness::at(f32::INFINITY);
     /// At most one extra tentative collision per piece on average: a flat grid's piece costs
     /// about one lookup (`docs/performance.md`), so a node is split only where splitting
     /// saves more lookups than it adds pieces. On the measured scenes a piece of the
     /// pyramid's walk costs about four flat DDA steps, so no tracker defaults to it yet
     /// (docs/efficiency.md); a tracker that takes a coarseness
     /// ([`crate::transmittance::RatioTracking::with_coarseness`]) can ask for it.
-    pub const BALANCED: Coarseness = Coarseness(1.0);
+    pub const BALANCED: Coarseness = Coarseness::at(1.0);
+
+    /// `extra >= 0` (not checked: for the constants).
+    const fn at(extra: f32) -> Self {
+        Self {
+            extra,
+            keep_constant: false,
+        }
+    }
+
+    /// The same coarseness, except that a constant piece (`minorant == majorant`: a cell
+    /// whose bounds are one value, vacuum included) is never merged into a varying one: a
+    /// node holding a constant cell is taken only where all its cells have one bound. What
+    /// regular tracking asks for ([`crate::transmittance::RegularTracking`], at
+    /// [`Coarseness::COARSEST`]): its constant pieces stay exact (zero lookups), its
+    /// varying ones merge as far as the pyramid goes.
+    ///
+    /// ```
+    /// use volumetrics::medium::Coarseness;
+    ///
+    /// let c = Coarseness::COARSEST.keeping_constant();
+    /// assert!(c.keeps_constant() && !Coarseness::COARSEST.keeps_constant());
+    /// assert_eq!(c.extra_collisions(), f32::INFINITY);
+    /// ```
+    pub const fn keeping_constant(self) -> Self {
+        Self {
+            extra: self.extra,
+            keep_constant: true,
+        }
+    }
+
+    /// Whether constant pieces are kept apart ([`Coarseness::keeping_constant`]).
+    #[inline]
+    pub fn keeps_constant(self) -> bool {
+        self.keep_constant
+    }
 
     /// At most `extra_collisions >= 0` expected extra tentative collisions per piece.
     pub fn new(extra_collisions: f32) -> Result<Self, CoarsenessError> {
         if extra_collisions >= 0.0 {
-            Ok(Self(extra_collisions))
+            Ok(Self::at(extra_collisions))
         } else {
             Err(CoarsenessError)
         }
@@ -61,7 +100,7 @@ impl Coarseness {
     /// The bound on extra tentative collisions per piece.
     #[inline]
     pub fn extra_collisions(self) -> f32 {
-        self.0
+        self.extra
     }
 }
 
@@ -76,10 +115,12 @@ impl Default for Coarseness {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Node {
     bound: CellBound,
-    spread: f32,
-    /// The parent's spread (infinite at the root): the walk climbs into the parent of a node
-    /// it steps into when this is small enough, with no second fetch.
-    parent_spread: f32,
+    /// The node's spread, and the same where constant cells are kept apart (infinite for a
+    /// node that holds a constant cell and is not uniform).
+    spread: [f32; 2],
+    /// The parent's spreads (infinite at the root): the walk climbs into the parent of a
+    /// node it steps into when this is small enough, with no second fetch.
+    parent_spread: [f32; 2],
 }
 
 /// One level of the pyramid: where its nodes start in [`MajorantTree`]'s one array, its
@@ -109,6 +150,8 @@ struct Span {
     /// The sum of its cells' majorants, and their number.
     majorant_sum: f64,
     cells: u32,
+    /// Whether one of its cells is constant (`minorant == majorant`).
+    has_constant: bool,
     /// The node's spread (the largest of its own and its children's).
     spread: f32,
 }
@@ -123,6 +166,7 @@ impl Span {
         highest_minorant: 0.0,
         majorant_sum: 0.0,
         cells: 0,
+        has_constant: false,
         spread: 0.0,
     };
 
@@ -133,6 +177,7 @@ impl Span {
             highest_minorant: c.minorant,
             majorant_sum: c.majorant as f64,
             cells: 1,
+            has_constant: c.minorant == c.majorant,
             spread: 0.0,
         }
     }
@@ -147,6 +192,7 @@ impl Span {
             highest_minorant: self.highest_minorant.max(o.highest_minorant),
             majorant_sum: self.majorant_sum + o.majorant_sum,
             cells: self.cells + o.cells,
+            has_constant: self.has_constant || o.has_constant,
             spread: self.spread.max(o.spread),
         }
     }
@@ -156,14 +202,30 @@ impl Span {
     fn spread_at(&self, chord: f32) -> f32 {
         let mean = (self.majorant_sum / self.cells.max(1) as f64) as f32;
         let own = (self.bound.majorant - mean).max(0.0) * chord;
-        let uniform = self.lowest_majorant == self.bound.majorant
-            && self.highest_minorant == self.bound.minorant;
-        let own = if uniform {
+        let own = if self.is_uniform() {
             0.0
         } else {
             own.max(f32::MIN_POSITIVE)
         };
         own.max(self.spread)
+    }
+
+    /// Whether every cell has the node's bounds.
+    fn is_uniform(&self) -> bool {
+        self.lowest_majorant == self.bound.majorant && self.highest_minorant == self.bound.minorant
+    }
+
+    /// The spreads `[plain, keeping constant cells apart]` of a node whose `spread` is set:
+    /// the second is infinite where a constant cell would merge into unequal ones (a node's
+    /// is still at least its children's: a child that holds a constant cell and is not
+    /// uniform has a parent that is neither).
+    fn spreads(&self) -> [f32; 2] {
+        let kept = if self.has_constant && !self.is_uniform() {
+            f32::INFINITY
+        } else {
+            self.spread
+        };
+        [self.spread, kept]
     }
 }
 
@@ -307,11 +369,11 @@ impl MajorantTree {
         for (l, (level, &d)) in spans.iter().zip(&dims).enumerate() {
             let parent = |i: usize| {
                 let Some((up, &pd)) = spans.get(l + 1).zip(dims.get(l + 1)) else {
-                    return f32::INFINITY;
+                    return [f32::INFINITY; 2];
                 };
                 let i = i as i32;
                 let c = [i % d[0], (i / d[0]) % d[1], i / (d[0] * d[1])].map(|c| c >> 1);
-                up[((c[2] * pd[1] + c[1]) * pd[0] + c[0]) as usize].spread
+                up[((c[2] * pd[1] + c[1]) * pd[0] + c[0]) as usize].spreads()
             };
             levels.push(Level {
                 offset: nodes.len(),
@@ -320,7 +382,7 @@ impl MajorantTree {
             });
             nodes.extend(level.iter().enumerate().map(|(i, s)| Node {
                 bound: s.bound,
-                spread: if l == 0 { 0.0 } else { s.spread },
+                spread: if l == 0 { [0.0; 2] } else { s.spreads() },
                 parent_spread: parent(i),
             }));
         }
@@ -354,7 +416,7 @@ impl MajorantTree {
     /// one global piece.
     #[inline(always)]
     pub(crate) fn root_suffices(&self, coarseness: Coarseness) -> bool {
-        self.root_node().spread <= coarseness.0
+        self.root_node().spread[coarseness.keep_constant as usize] <= coarseness.extra
     }
 
     /// The pieces along `ray` over the clipped `[t0, t1]` (`t0 < t1`, inside the box), at
@@ -367,6 +429,7 @@ impl MajorantTree {
         let gd = Vec3A::from(ray.direction()) * Vec3A::from(self.to_cell_scale);
         let inv = gd.recip();
         let top = self.levels.len() - 1;
+        let mode = coarseness.keep_constant as usize;
         // The fine cell of the start (clamped to the grid first: a NaN goes to `0`), and the
         // node holding it that the walk starts at: the first on the way down from the root
         // that is good enough.
@@ -375,7 +438,8 @@ impl MajorantTree {
         // (The root is not good enough, or the walk would not be asked for.)
         let mut level = top.saturating_sub(1);
         while level > 0
-            && self.nodes[self.levels[level].index(fine.map(|f| f >> level))].spread > coarseness.0
+            && self.nodes[self.levels[level].index(fine.map(|f| f >> level))].spread[mode]
+                > coarseness.extra
         {
             level -= 1;
         }
@@ -412,7 +476,8 @@ impl MajorantTree {
             delta: delta.into(),
             t: t0,
             t_end: t1,
-            tolerance: coarseness.0,
+            tolerance: coarseness.extra,
+            mode,
             done: false,
         }
     }
@@ -452,6 +517,8 @@ pub(crate) struct TreeWalk<'a> {
     t: f32,
     t_end: f32,
     tolerance: f32,
+    /// Which of a node's spreads the walk reads (`1`: constant cells kept apart).
+    mode: usize,
     done: bool,
 }
 
@@ -474,6 +541,16 @@ impl TreeWalk<'_> {
         self.dims = level.resolution;
         self.strides = std::array::from_fn(|a| (self.step[a] * level.strides[a]) as isize);
         self.index = level.index(self.c);
+    }
+
+    /// The spread of the walk's mode among a node's two.
+    #[inline(always)]
+    fn spread(&self, spreads: &[f32; 2]) -> f32 {
+        if self.mode == 0 {
+            spreads[0]
+        } else {
+            spreads[1]
+        }
     }
 
     /// Go down one level, into the child holding the ray at `t`: on each axis it moves
@@ -537,7 +614,7 @@ impl TreeWalk<'_> {
     fn resolve(&mut self) -> CellBound {
         loop {
             let node = self.nodes[self.index];
-            if self.level == 0 || node.spread <= self.tolerance {
+            if self.level == 0 || self.spread(&node.spread) <= self.tolerance {
                 return node.bound;
             }
             self.descend();
@@ -569,7 +646,7 @@ impl TreeWalk<'_> {
         self.t = self.t.max(n[a]);
         self.t_next[a] += self.delta[a];
         self.index = self.index.wrapping_add_signed(self.strides[a]);
-        while self.nodes[self.index].parent_spread <= self.tolerance {
+        while self.spread(&self.nodes[self.index].parent_spread) <= self.tolerance {
             self.climb();
         }
     }
@@ -605,14 +682,14 @@ mod tests {
     use crate::random::uniform;
 
     /// The bound the walk must give at fine cell coordinate `g`: descend from the root to
-    /// the first node that is good enough at `tolerance`, by the point alone.
-    fn reference(tree: &MajorantTree, g: Vec3, tolerance: f32) -> CellBound {
+    /// the first node that is good enough at `coarseness`, by the point alone.
+    fn reference(tree: &MajorantTree, g: Vec3, coarseness: Coarseness) -> CellBound {
         let fine: [i32; 3] =
             std::array::from_fn(|a| (g[a].max(0.0) as i32).min(tree.resolution[a] - 1));
         let mut level = tree.levels.len() - 1;
         loop {
             let node = tree.nodes[tree.levels[level].index(fine.map(|f| f >> level))];
-            if level == 0 || node.spread <= tolerance {
+            if level == 0 || node.spread[coarseness.keep_constant as usize] <= coarseness.extra {
                 return node.bound;
             }
             level -= 1;
@@ -628,17 +705,19 @@ mod tests {
                     .wrapping_mul(2_654_435_761)
                     .rotate_left(11)
                     % 97;
+                // A third vacuum, a tenth constant, the rest varying.
                 let m = if h < 30 { 0.0 } else { (h / 8) as f32 };
                 CellBound {
                     majorant: m,
-                    minorant: m * 0.5,
+                    minorant: if h % 10 == 3 { m } else { m * 0.5 },
                 }
             })
             .collect()
     }
 
     /// Every piece's bound is the node the point descent finds at the piece's interior
-    /// points, the pieces are ordered and contiguous except over vacuum, and the walk ends at
+    /// points (at every coarseness, plain and keeping constant cells apart; where constant
+    /// cells are kept apart, a piece over a constant cell is that cell's bound), the pieces are ordered and contiguous except over vacuum, and the walk ends at
     /// the clipped end: on random rays, rays on node faces and edges (several levels' planes
     /// at once), axis-parallel rays with `+-0.0` components, and rays starting inside.
     #[test]
@@ -681,11 +760,20 @@ mod tests {
                 if t0 >= t1 {
                     continue;
                 }
-                for tolerance in [1e-30, 0.3, 2.0, 20.0] {
-                    if tree.root_suffices(Coarseness(tolerance)) {
+                for (tolerance, keep) in [1e-30, 0.3, 2.0, 20.0, f32::INFINITY]
+                    .into_iter()
+                    .flat_map(|t| [(t, false), (t, true)])
+                {
+                    let coarseness = Coarseness::new(tolerance).unwrap();
+                    let coarseness = if keep {
+                        coarseness.keeping_constant()
+                    } else {
+                        coarseness
+                    };
+                    if tree.root_suffices(coarseness) {
                         continue;
                     }
-                    let mut walk = tree.walk(&ray, t0, t1, Coarseness(tolerance));
+                    let mut walk = tree.walk(&ray, t0, t1, coarseness);
                     let mut last = t0;
                     while let Some(p) = walk.next_piece() {
                         assert!(p.t_min >= last && p.t_min < p.t_max && p.t_max <= t1);
@@ -700,11 +788,20 @@ mod tests {
                             let f = (k as f32 * 0.618_034).fract();
                             let t = p.t_min + slack + (p.t_max - p.t_min - 2.0 * slack) * f;
                             let g = ray.at(t) * tree.to_cell_scale + tree.to_cell_offset;
-                            let want = reference(&tree, g, tolerance);
+                            let want = reference(&tree, g, coarseness);
+                            let fine = g.floor().clamp(Vec3::ZERO, res - 1.0);
+                            let cell =
+                                tree.nodes[tree.levels[0].index(fine.to_array().map(|f| f as i32))];
+                            if keep && cell.bound.minorant == cell.bound.majorant {
+                                assert_eq!(
+                                    p.minorant, p.majorant,
+                                    "{coarseness:?}: {p:?} over a constant cell"
+                                );
+                            }
                             assert_eq!(
                                 (p.majorant, p.minorant),
                                 (want.majorant, want.minorant),
-                                "{resolution:?} ray {i} {ray:?} tolerance {tolerance} at {t} \
+                                "{resolution:?} ray {i} {ray:?} {coarseness:?} at {t} \
                                  in {p:?}"
                             );
                         }

@@ -1,7 +1,7 @@
 use super::TransmittanceEstimator;
 use crate::Ray;
-use crate::medium::{Coefficients, Medium};
-use crate::track::{CollisionBatch, Step, TentativeCollision, TrackVisitor, WalkEnd, walk};
+use crate::medium::{Coarseness, Coefficients, Medium};
+use crate::track::{CollisionBatch, Step, TentativeCollision, TrackVisitor, WalkEnd, walk_with};
 use glam::{Vec3, Vec4};
 use rand::Rng;
 
@@ -72,7 +72,14 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for DeltaTracking {
         t_max: f32,
         rng: &mut R,
     ) -> f32 {
-        match walk(medium, ray, t_max, rng, &mut RealCollision::default()) {
+        match walk_with(
+            medium,
+            ray,
+            t_max,
+            Coarseness::BALANCED,
+            rng,
+            &mut RealCollision::default(),
+        ) {
             WalkEnd::Escaped => 1.0,
             // A real collision, or a walk beyond the budget (opaque).
             WalkEnd::Stopped { .. } | WalkEnd::Exhausted { .. } => 0.0,

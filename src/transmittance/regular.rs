@@ -69,10 +69,13 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for RegularTracking {
         t_max: f32,
         rng: &mut R,
     ) -> f32 {
-        // The finest pieces: a constant piece merged into a coarser one would be looked up.
+        // The coarsest pieces that keep every constant piece apart: a constant piece merged
+        // into a varying one would be looked up; varying ones merge as far as they go
+        // (residual ratio tracking's variance, like ratio tracking's, falls as the majorant
+        // loosens: docs/efficiency.md).
         ResidualRatioTracking::default()
             .with_roulette(self.roulette)
-            .with_coarseness(crate::medium::Coarseness::FINEST)
+            .with_coarseness(crate::medium::Coarseness::COARSEST.keeping_constant())
             .transmittance(medium, ray, t_max, rng)
     }
 }
