@@ -666,23 +666,25 @@ fn rule(out: &mut String, table: &Report) {
          `Coarseness::COARSEST`: their variance falls (or their cost does not rise) as the \
          majorant loosens, and one global piece beat every finer choice per nanosecond here; \
          unbiased ray marching then marches the whole ray in one stratified sequence. Delta \
-         tracking and its samplers (decomposition, weighted delta), next-flight, power-series \
-         CMF, next-flight power series, unidirectional, bidirectional and regular tracking keep \
-         the flat grid's pieces (`FINEST`): they gain from tight pieces (regular tracking needs \
-         constant pieces exact). The pyramid's intermediate coarseness (`Coarseness::BALANCED`: \
-         at most one extra tentative collision per piece on average) was measured for delta \
-         tracking and its samplers and lost to the flat grid on the high-contrast grid (0.74x to \
-         0.87x of the global majorant per ns, against 1.28x to 1.6x flat) while tying on the \
-         smooth cloud: a piece of the pyramid's walk costs about four flat DDA steps \
-         (docs/performance.md), so it walks a ray in about the flat grid's time with a quarter \
-         of its pieces.\n\n\
-         Where it misses: delta tracking's variance does not depend on the majorant, so per \
-         nanosecond it is cost alone, and on the smooth cloud (thin: about 11 tentative \
-         collisions per ray under the global majorant) a walk over pieces costs more than the \
-         lookups it saves, flat or hierarchical; keeping its gain in lookups (the rule's second \
-         half) rules out the global piece. The same holds for its samplers; regular tracking \
-         keeps the flat pieces and so the flat grid's number. Each missed line is the previous \
-         default's (the `flat` column) too.\n",
+         tracking and its samplers (decomposition, weighted delta) ask for \
+         `Coarseness::BALANCED` (at most one extra tentative collision per piece on average): \
+         their variance does not depend on the majorant (or barely), so their efficiency is \
+         their cost, lookups plus pieces, and a piece of the hierarchical walk costs about one \
+         tentative collision. `examples/coarseness.rs` measured it (callgrind, instructions per \
+         estimate, exact; delta tracking on the smooth cloud, 16^3 grid): global majorant 1556, \
+         flat cells (`FINEST`) 2294, coarseness 0.25 1850, 0.5 1772, 1 1761, 2 and 4 1765, 8 \
+         2247 (near-global lookups, several pieces), the root 1571; on the high-contrast grid \
+         global 3103, flat 2167, coarseness 1 2339. One coarseness for both scenes: the \
+         instructions are flat from 0.5 to 4 on the cloud, and 1 keeps the contrast grid's gain \
+         (1.33x the global majorant's instructions; the flat cells' 1.43x) and delta tracking's \
+         gain per lookup (3.8x the global majorant's on the cloud). Regular tracking asks for \
+         `Coarseness::COARSEST.keeping_constant()`: constant pieces are never merged into \
+         varying ones (so they stay exact, with zero lookups), varying cells merge as far as \
+         the pyramid goes (its residual ratio tracking, like ratio tracking, loses variance as \
+         the bound loosens); neither grid here has a constant 16^3 cell, so it walks the \
+         global piece on both. Next-flight, power-series CMF, next-flight power series, \
+         unidirectional and bidirectional keep the flat grid's pieces (`FINEST`): they gain \
+         from tight pieces.\n",
     );
 }
 

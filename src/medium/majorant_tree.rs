@@ -45,12 +45,18 @@ impl Coarseness {
     pub const FINEST: Coarseness = Coarseness::at(0.0);
     /// One piece for the whole medium where it can (a global majorant).
     pub const COARSEST: Coarseness = Coarseness::at(f32::INFINITY);
-    /// At most one extra tentative collision per piece on average: a flat grid's piece costs
-    /// about one lookup (`docs/performance.md`), so a node is split only where splitting
-    /// saves more lookups than it adds pieces. On the measured scenes a piece of the
-    /// pyramid's walk costs about four flat DDA steps, so no tracker defaults to it yet
-    /// (docs/efficiency.md); a tracker that takes a coarseness
-    /// ([`crate::transmittance::RatioTracking::with_coarseness`]) can ask for it.
+    /// At most one extra tentative collision per piece on average: the cost model's balance,
+    /// where a piece costs about as much as the tentative collisions it saves. Measured
+    /// (`examples/coarseness.rs`, callgrind, delta tracking on the smooth cloud): between
+    /// coarseness `0.5` and `1` one piece fewer costs `1.05` more lookups and saves `13`
+    /// instructions per estimate, so a piece of the walk (the hierarchical DDA's step and
+    /// the tracker's work per piece: a free path drawn afresh) costs about `0.9` of a
+    /// tentative collision; the instructions per estimate are flat from `0.5` to `4` and
+    /// rise on either side (many pieces below, global-like lookups from `8`). Delta tracking
+    /// and its samplers ([`crate::transmittance::DeltaTracking`],
+    /// [`crate::distance::DeltaFlight`], [`crate::distance::DecompositionTracking`],
+    /// [`crate::distance::WeightedDeltaTracking`]) ask for it: their variance does not
+    /// depend on the majorant (or barely), so only the cost counts.
     pub const BALANCED: Coarseness = Coarseness::at(1.0);
 
     /// `extra >= 0` (not checked: for the constants).
@@ -115,7 +121,7 @@ impl Default for Coarseness {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Node {
     bound: CellBound,
-    /// The node's spread, and the same where constant cells are kept apart (infinite for a
+    /// The node's spread, and the same where constant cells are kept apart ([`NEVER`] for a
     /// node that holds a constant cell and is not uniform).
     spread: [f32; 2],
     /// The parent's spreads (infinite at the root): the walk climbs into the parent of a
@@ -216,18 +222,22 @@ impl Span {
     }
 
     /// The spreads `[plain, keeping constant cells apart]` of a node whose `spread` is set:
-    /// the second is infinite where a constant cell would merge into unequal ones (a node's
-    /// is still at least its children's: a child that holds a constant cell and is not
-    /// uniform has a parent that is neither).
+    /// the second is [`NEVER`] where a constant cell would merge into unequal ones (and no
+    /// ancestor is taken either: a child that holds a constant cell and is not uniform has a
+    /// parent that is neither).
     fn spreads(&self) -> [f32; 2] {
         let kept = if self.has_constant && !self.is_uniform() {
-            f32::INFINITY
+            NEVER
         } else {
             self.spread
         };
         [self.spread, kept]
     }
 }
+
+/// The spread of a node no coarseness takes, not even [`Coarseness::COARSEST`]: NaN, for
+/// which every test `spread <= tolerance` (the only form the walk uses) is false.
+const NEVER: f32 = f32::NAN;
 
 /// The mean chord length of a box of sides `side` over isotropic uniformly placed lines,
 /// `4 V / S` (Cauchy's formula).
@@ -267,20 +277,31 @@ fn mean_chord(side: Vec3) -> f32 {
 /// it on coarse pieces; a node of equal majorants but unequal minorants has a tiny positive
 /// spread, so `c = 0` descends into it.
 ///
-/// **The walk.** Integer node coordinates per level, stepped as in Amanatides and Woo (1987);
-/// every face crossing is computed from the fine cell index of the face plane, `t0 + (K -
-/// g0) / g_d`, so a face shared by levels has one distance at all of them. After a step the
-/// walk climbs while the step left the parent node too, and descends (into the child the ray
-/// is in at that distance, by the same face distances) while a node is not good enough.
-/// Consecutive pieces with equal bounds merge; vacuum nodes are skipped whole.
+/// **The walk** (a hierarchical DDA, as Museth's HDDA for VDB trees and Cycles' octree walk,
+/// written here for a min/max pyramid). It starts at the node holding the ray's start that
+/// is good enough (a descent by the point), with the far-face distance `t_next` of that node
+/// on each axis from the face's fine cell index, `t0 + (K - g0) / g_d`, and the node's width
+/// in `t`, `dt = 2^level / |g_d|`. A step is Amanatides and Woo's (1987) at the current
+/// level: the axis whose face comes first, `t_next += dt` on it, the linear index by the
+/// level's stride. The node stepped into is fetched once (24 bytes: its bound, its
+/// spreads, its parent's spreads): where its parent is good enough the walk climbs (the
+/// parent's far faces are the node's, or one node width further on an axis where the node
+/// is in the parent's near half; `dt` doubles), where the node is not good enough it
+/// descends into the child holding the ray (on each axis, the near half while the mid
+/// plane's crossing `t_next - dt / 2` is still ahead, else the far half, whose far face is
+/// the node's; `dt` halves). A climb is met only across a parent's face: every ancestor of
+/// the current node is not good enough (spreads only grow upwards). Axes the ray does not
+/// move along (`+-0.0` components, or components so small that a node's width in `t` is not
+/// finite) keep the start's cell. Consecutive nodes with equal bounds merge into one piece;
+/// vacuum nodes are skipped whole.
 ///
-/// **What it costs** (measured, `docs/performance.md`): a piece of this walk costs about four
-/// flat DDA steps (a node fetch and a spread test per node entered, and a descent recomputes
-/// the child and three far faces), so at `Coarseness::BALANCED` it walks a ray of the smooth
-/// cloud in about the flat grid's time with a quarter of its pieces. Trackers therefore
-/// default to the two ends: the root (ratio tracking and the ray marchers, where one global
-/// piece is what pays) or the flat grid (delta tracking and the estimators that gain from
-/// tight pieces); the intermediate coarseness is there for users and for a cheaper walk.
+/// **What it costs** (measured, `docs/performance.md`): one step per node crossed and a few
+/// operations per level changed, so a piece costs about a flat DDA cell step plus the
+/// set-up; each tracker asks for the coarseness that pays for it: the root (ratio tracking
+/// and the ray marchers, where one global piece is what pays), [`Coarseness::BALANCED`]
+/// (delta tracking and its samplers), the root keeping constant pieces apart (regular
+/// tracking, [`Coarseness::keeping_constant`]) or the flat grid (the estimators that gain
+/// from tight pieces).
 ///
 /// ```
 /// use glam::Vec3;
@@ -438,8 +459,8 @@ impl MajorantTree {
         // (The root is not good enough, or the walk would not be asked for.)
         let mut level = top.saturating_sub(1);
         while level > 0
-            && self.nodes[self.levels[level].index(fine.map(|f| f >> level))].spread[mode]
-                > coarseness.extra
+            && !(self.nodes[self.levels[level].index(fine.map(|f| f >> level))].spread[mode]
+                <= coarseness.extra)
         {
             level -= 1;
         }
@@ -771,6 +792,9 @@ mod tests {
                         coarseness
                     };
                     if tree.root_suffices(coarseness) {
+                        // Never where a constant cell would merge into varying ones (every
+                        // grid here has both).
+                        assert!(!keep, "{resolution:?}: the root taken at {coarseness:?}");
                         continue;
                     }
                     let mut walk = tree.walk(&ray, t0, t1, coarseness);

@@ -23,6 +23,14 @@ use rand::Rng;
 /// the residual `mu_t - minorant` elsewhere; unbiased on any medium, with expected lookups
 /// `Int (mu_bar - minorant)` over the varying pieces only.
 ///
+/// It asks for the coarsest pieces that keep every constant piece apart
+/// ([`Coarseness::keeping_constant`](crate::medium::Coarseness::keeping_constant) at
+/// [`Coarseness::COARSEST`](crate::medium::Coarseness::COARSEST)): a constant piece stays
+/// exact, and varying cells merge as far as a majorant grid's pyramid goes (the residual's
+/// ratio tracking, like ratio tracking, loses variance as its bound loosens; on the smooth
+/// cloud of docs/efficiency.md, whose cells all vary, that is the one global piece, where
+/// the flat cells were 7x less efficient per nanosecond).
+///
 /// ```
 /// use glam::Vec3;
 /// use volumetrics::medium::Homogeneous;

@@ -105,8 +105,9 @@ impl ResidualRatioTracking {
 
     /// The same estimator asking for majorant pieces at `coarseness`
     /// ([`Medium::majorants_with`]) instead of [`ResidualRatioTracking::default_coarseness`];
-    /// [`Coarseness::FINEST`] keeps every constant piece of a medium exact (what
-    /// [`super::RegularTracking`] needs).
+    /// [`Coarseness::FINEST`], or any coarseness [`Coarseness::keeping_constant`], keeps
+    /// every constant piece of a medium exact (what [`super::RegularTracking`] needs: it asks
+    /// for [`Coarseness::COARSEST`] keeping constant pieces apart).
     pub fn with_coarseness(self, coarseness: Coarseness) -> Self {
         Self { coarseness, ..self }
     }
