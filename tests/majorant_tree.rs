@@ -396,3 +396,39 @@ fn no_majorant_violations_on_the_pyramid() {
     }
     assert_eq!(majorant_violations(), 0);
 }
+
+/// The object-safe medium and the fixed-coarseness wrapper forward the coarseness queries:
+/// `&dyn DynMedium` yields the grid's own pieces at every coarseness (it fell back to the
+/// finest before), and `AtCoarseness` yields them at its own whatever is asked.
+#[test]
+fn wrappers_forward_the_coarseness() {
+    use volumetrics::medium::{AtCoarseness, DynMedium};
+    let g = grid([12; 3]);
+    let boxed: Box<dyn DynMedium> = Box::new(g.clone());
+    let dynamic: &dyn DynMedium = &*boxed;
+    let mut compared = 0;
+    for (i, ray) in rays(200, 5).iter().enumerate() {
+        let t_max = if i % 2 == 0 { f32::INFINITY } else { 1.5 };
+        for c in COARSENESSES {
+            let coarseness = Coarseness::new(c).unwrap();
+            for coarseness in [coarseness, coarseness.keeping_constant()] {
+                let own: Vec<_> = g.majorants_with(ray, 0.0, t_max, coarseness).collect();
+                let via: Vec<_> = dynamic
+                    .majorants_with(ray, 0.0, t_max, coarseness)
+                    .collect();
+                assert_eq!(own, via, "ray {i} {coarseness:?}");
+                assert_eq!(
+                    g.single_majorant_with(ray, 0.0, t_max, coarseness),
+                    dynamic.single_majorant_with(ray, 0.0, t_max, coarseness)
+                );
+                let fixed = AtCoarseness::new(&g, coarseness);
+                let forced: Vec<_> = fixed
+                    .majorants_with(ray, 0.0, t_max, Coarseness::FINEST)
+                    .collect();
+                assert_eq!(own, forced, "ray {i} {coarseness:?}");
+                compared += usize::from(!own.is_empty());
+            }
+        }
+    }
+    assert!(compared > 400, "{compared}");
+}

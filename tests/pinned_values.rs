@@ -93,13 +93,14 @@ fn grid_estimates_are_pinned() {
     let ray = Ray::new(Vec3::new(-0.5, 0.15, 0.5), Vec3::new(1.0, 0.05, 0.05)).unwrap();
     // Issue 13: the default pieces depend on the tracker's coarseness. Ratio, residual ratio
     // and unbiased ray marching ask for one global piece, so their pins are the global
-    // majorant's (below) bit for bit; delta tracking, its free flights, next-flight and the
-    // power series keep the flat grid's pieces (and their pins).
+    // majorant's (below) bit for bit; next-flight and the power series keep the flat grid's
+    // pieces (and their pins); delta tracking and its free flights walk the pyramid's pieces
+    // at `Coarseness::BALANCED` (re-pinned when they moved there).
     check(
         "smooth cloud 32^3",
         pinned(&cloud, &ray),
         &[
-            0x41400000, 0x4167a70f, 0x41675e87, 0x4158e183, 0x416d0748, 0x41695bd4, 0x42043afb,
+            0x41800000, 0x4167a70f, 0x41675e87, 0x4158e183, 0x416d0748, 0x41695bd4, 0x41effd37,
         ],
     );
 }

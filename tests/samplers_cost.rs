@@ -14,7 +14,7 @@ mod samplers_support;
 
 use samplers_support::*;
 use volumetrics::distance::{DecompositionTracking, DeltaFlight, DistanceSampler, FreeFlight};
-use volumetrics::medium::MajorantSegment;
+use volumetrics::medium::{Coarseness, MajorantSegment};
 use volumetrics::stats::MeanVariance;
 use volumetrics::{Medium, Ray};
 
@@ -48,7 +48,8 @@ fn end(f: &FreeFlight, t_max: f32) -> f32 {
 }
 
 /// `Int_0^y rate(segment) dt` over the pieces the walk saw (those of `[0, t_max]`: a medium
-/// may cut `[0, y]` into other pieces).
+/// may cut `[0, y]` into other pieces; at `Coarseness::BALANCED`, which delta tracking and
+/// decomposition tracking ask for).
 fn compensator<M: Medium>(
     medium: &M,
     ray: &Ray,
@@ -57,7 +58,7 @@ fn compensator<M: Medium>(
     rate: impl Fn(&MajorantSegment) -> f32,
 ) -> f64 {
     medium
-        .majorants(ray, 0.0, t_max)
+        .majorants_with(ray, 0.0, t_max, Coarseness::BALANCED)
         .map(|s| {
             let length = (s.t_max.min(y) - s.t_min).max(0.0) as f64;
             if length == 0.0 {
