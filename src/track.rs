@@ -305,6 +305,28 @@ where
             _ => WalkEnd::Escaped,
         };
     }
+    walk_pieces(medium, ray, t_max, coarseness, rng, visitor)
+}
+
+/// The walk over the medium's pieces when there may be several, out of line: the pieces'
+/// iterator (a majorant grid's DDA or its pyramid's) then lives in this function's
+/// registers, and the one-piece path above stays small enough to inline into every tracker
+/// (with the pyramid's walk inlined there, delta tracking under a global majorant cost 5%
+/// more instructions per collision; callgrind, `walk_cost delta`).
+#[inline(never)]
+fn walk_pieces<M, R, V>(
+    medium: &M,
+    ray: &Ray,
+    t_max: f32,
+    coarseness: Coarseness,
+    rng: &mut R,
+    visitor: &mut V,
+) -> WalkEnd
+where
+    M: Medium + ?Sized,
+    R: Rng + ?Sized,
+    V: TrackVisitor,
+{
     let mut walked = false;
     for segment in medium.majorants_with(ray, 0.0, t_max, coarseness) {
         if is_rare(&segment, !walked) {
