@@ -484,13 +484,12 @@ impl MajorantTree {
             std::array::from_fn(|a| ((up >> a) & 1) as i32 - ((down >> a) & 1) as i32);
         let here = self.levels[level];
         TreeWalk {
-            nodes: &self.nodes,
-            levels: &self.levels,
+            tree: self,
             level,
             c,
             index: here.index(c),
             dims: here.resolution,
-            strides: std::array::from_fn(|a| (step[a] * here.strides[a]) as isize),
+            strides: std::array::from_fn(|a| step[a] * here.strides[a]),
             step,
             fixed: fine,
             t_next: t_next.into(),
@@ -498,7 +497,7 @@ impl MajorantTree {
             t: t0,
             t_end: t1,
             tolerance: coarseness.extra,
-            mode,
+            keep_constant: coarseness.keep_constant,
             done: false,
         }
     }
@@ -516,15 +515,14 @@ fn power_of_two(k: usize) -> f32 {
 /// the ray steps into a node whose parent is.
 #[derive(Clone)]
 pub(crate) struct TreeWalk<'a> {
-    nodes: &'a [Node],
-    levels: &'a [Level],
+    tree: &'a MajorantTree,
     /// The current node: its level, coordinates there, and index in `nodes`.
     level: usize,
     c: [i32; 3],
     index: usize,
     /// The current level's resolution, and its linear-index change per step on each axis.
     dims: [i32; 3],
-    strides: [isize; 3],
+    strides: [i32; 3],
     /// `+-1` on an axis the ray moves along, `0` on one it does not.
     step: [i32; 3],
     /// The fine cell of the ray on an axis it does not move along.
@@ -538,8 +536,8 @@ pub(crate) struct TreeWalk<'a> {
     t: f32,
     t_end: f32,
     tolerance: f32,
-    /// Which of a node's spreads the walk reads (`1`: constant cells kept apart).
-    mode: usize,
+    /// Which of a node's spreads the walk reads (`true`: constant cells kept apart).
+    keep_constant: bool,
     done: bool,
 }
 
@@ -558,19 +556,19 @@ impl TreeWalk<'_> {
     /// Set the level's resolution, strides and the current node's index after a level change.
     #[inline(always)]
     fn enter_level(&mut self) {
-        let level = self.levels[self.level];
+        let level = self.tree.levels[self.level];
         self.dims = level.resolution;
-        self.strides = std::array::from_fn(|a| (self.step[a] * level.strides[a]) as isize);
+        self.strides = std::array::from_fn(|a| self.step[a] * level.strides[a]);
         self.index = level.index(self.c);
     }
 
     /// The spread of the walk's mode among a node's two.
     #[inline(always)]
     fn spread(&self, spreads: &[f32; 2]) -> f32 {
-        if self.mode == 0 {
-            spreads[0]
-        } else {
+        if self.keep_constant {
             spreads[1]
+        } else {
+            spreads[0]
         }
     }
 
@@ -584,7 +582,7 @@ impl TreeWalk<'_> {
     fn descend(&mut self) {
         self.level -= 1;
         let shift = self.level;
-        let dims = self.levels[self.level].resolution;
+        let dims = self.tree.levels[self.level].resolution;
         for a in 0..3 {
             let child = if self.step[a] == 0 {
                 self.fixed[a] >> shift
@@ -634,7 +632,7 @@ impl TreeWalk<'_> {
     #[inline(always)]
     fn resolve(&mut self) -> CellBound {
         loop {
-            let node = self.nodes[self.index];
+            let node = self.tree.nodes[self.index];
             if self.level == 0 || self.spread(&node.spread) <= self.tolerance {
                 return node.bound;
             }
@@ -666,8 +664,8 @@ impl TreeWalk<'_> {
         self.c[a] = next;
         self.t = self.t.max(n[a]);
         self.t_next[a] += self.delta[a];
-        self.index = self.index.wrapping_add_signed(self.strides[a]);
-        while self.spread(&self.nodes[self.index].parent_spread) <= self.tolerance {
+        self.index = self.index.wrapping_add_signed(self.strides[a] as isize);
+        while self.spread(&self.tree.nodes[self.index].parent_spread) <= self.tolerance {
             self.climb();
         }
     }
