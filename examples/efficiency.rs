@@ -670,14 +670,18 @@ fn rule(out: &mut String, table: &Report) {
          `Coarseness::BALANCED` (at most one extra tentative collision per piece on average): \
          their variance does not depend on the majorant (or barely), so their efficiency is \
          their cost, lookups plus pieces, and a piece of the hierarchical walk costs about one \
-         tentative collision. `examples/coarseness.rs` measured it (callgrind, instructions per \
-         estimate, exact; delta tracking on the smooth cloud, 16^3 grid): global majorant 1556, \
-         flat cells (`FINEST`) 2294, coarseness 0.25 1850, 0.5 1772, 1 1761, 2 and 4 1765, 8 \
-         2247 (near-global lookups, several pieces), the root 1571; on the high-contrast grid \
-         global 3103, flat 2167, coarseness 1 2339. One coarseness for both scenes: the \
-         instructions are flat from 0.5 to 4 on the cloud, and 1 keeps the contrast grid's gain \
-         (1.33x the global majorant's instructions; the flat cells' 1.43x) and delta tracking's \
-         gain per lookup (3.8x the global majorant's on the cloud). Regular tracking asks for \
+         tentative collision. `examples/coarseness.rs --count` measured it (callgrind, \
+         instructions per estimate, exact; delta tracking on the smooth cloud, 16^3 grid): \
+         global majorant 1548, flat cells (`FINEST`) 2414, `BALANCED` 1868 (and in a sweep \
+         before the walk's last changes: coarseness 0.25 1850, 0.5 1772, 1 1761, 2 and 4 1765, \
+         8 2247 with near-global lookups and several pieces, the root 1571; on the \
+         high-contrast grid global 3103, flat 2167, coarseness 1 2339). One coarseness for both \
+         scenes: the instructions are flat from 0.5 to 4 on the cloud, and 1 keeps the contrast \
+         grid's gain and delta tracking's gain per lookup (3.8x the global majorant's on the \
+         cloud). Timed, the choice is within this host's noise: one run with the delta family \
+         at `FINEST` measured delta, decomposition and weighted delta at 0.61x, 0.77x and 0.76x \
+         of the global majorant per ns on the cloud, where the run at `BALANCED` (before this \
+         table's) measured 0.77x, 1.06x and 0.99x. Regular tracking asks for \
          `Coarseness::COARSEST.keeping_constant()`: constant pieces are never merged into \
          varying ones (so they stay exact, with zero lookups), varying cells merge as far as \
          the pyramid goes (its residual ratio tracking, like ratio tracking, loses variance as \
