@@ -459,8 +459,10 @@ impl MajorantTree {
         // (The root is not good enough, or the walk would not be asked for.)
         let mut level = top.saturating_sub(1);
         while level > 0
-            && !(self.nodes[self.levels[level].index(fine.map(|f| f >> level))].spread[mode]
-                <= coarseness.extra)
+            && !takes(
+                self.nodes[self.levels[level].index(fine.map(|f| f >> level))].spread[mode],
+                coarseness.extra,
+            )
         {
             level -= 1;
         }
@@ -501,6 +503,12 @@ impl MajorantTree {
             done: false,
         }
     }
+}
+
+/// Whether a node of spread `spread` is good enough at `tolerance` (never for [`NEVER`]).
+#[inline(always)]
+fn takes(spread: f32, tolerance: f32) -> bool {
+    spread <= tolerance
 }
 
 /// `2^k` as an f32, exactly (`k <= 127`).
@@ -579,6 +587,8 @@ impl TreeWalk<'_> {
     /// of odd resolution has no upper child: the ray is in the lower one (a point that
     /// rounds past the box's upper face stays in the grid).
     #[inline(always)]
+    // One loop over the axes indexes the walk's per-axis arrays together.
+    #[allow(clippy::needless_range_loop)]
     fn descend(&mut self) {
         self.level -= 1;
         let shift = self.level;
