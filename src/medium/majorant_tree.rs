@@ -6,7 +6,7 @@ use super::MajorantSegment;
 use super::majorant_grid::CellBound;
 use super::voxel_faces::FaceRule;
 use crate::{Aabb, Ray};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use std::fmt;
 
 /// How coarse a tracker wants its majorant pieces: the most extra tentative collisions a
@@ -23,7 +23,11 @@ use std::fmt;
 /// assert!(Coarseness::new(f32::NAN).is_err());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, PartialOrd)]
-pub struct Coarseness(f32);
+pub struct Coarseness {
+    extra: f32,
+    /// Whether a node that holds a constant cell is taken only when it is uniform.
+    keep_constant: bool,
+}
 
 /// A [`Coarseness`] that is negative or not a number.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,21 +43,62 @@ impl std::error::Error for CoarsenessError {}
 
 impl Coarseness {
     /// The finest pieces the medium has (a majorant grid's cells).
-    pub const FINEST: Coarseness = Coarseness(0.0);
+    pub const FINEST: Coarseness = Coarseness::at(0.0);
     /// One piece for the whole medium where it can (a global majorant).
-    pub const COARSEST: Coarseness = Coarseness(f32::INFINITY);
-    /// At most one extra tentative collision per piece on average: a flat grid's piece costs
-    /// about one lookup (`docs/performance.md`), so a node is split only where splitting
-    /// saves more lookups than it adds pieces. On the measured scenes a piece of the
-    /// pyramid's walk costs about four flat DDA steps, so no tracker defaults to it yet
-    /// (docs/efficiency.md); a tracker that takes a coarseness
-    /// ([`crate::transmittance::RatioTracking::with_coarseness`]) can ask for it.
-    pub const BALANCED: Coarseness = Coarseness(1.0);
+    pub const COARSEST: Coarseness = Coarseness::at(f32::INFINITY);
+    /// At most one extra tentative collision per piece on average: the cost model's balance,
+    /// where a piece costs about as much as the tentative collisions it saves. Measured
+    /// (`examples/coarseness.rs`, callgrind, delta tracking on the smooth cloud): between
+    /// coarseness `0.5` and `1` one piece fewer costs `1.05` more lookups and saves `13`
+    /// instructions per estimate, so a piece of the walk (the hierarchical DDA's step and
+    /// the tracker's work per piece: a free path drawn afresh) costs about `0.9` of a
+    /// tentative collision; the instructions per estimate are flat from `0.5` to `4` and
+    /// rise on either side (many pieces below, global-like lookups from `8`). Delta tracking
+    /// and its samplers ([`crate::transmittance::DeltaTracking`],
+    /// [`crate::distance::DeltaFlight`], [`crate::distance::DecompositionTracking`],
+    /// [`crate::distance::WeightedDeltaTracking`]) ask for it: their variance does not
+    /// depend on the majorant (or barely), so only the cost counts.
+    pub const BALANCED: Coarseness = Coarseness::at(1.0);
+
+    /// `extra >= 0` (not checked: for the constants).
+    const fn at(extra: f32) -> Self {
+        Self {
+            extra,
+            keep_constant: false,
+        }
+    }
+
+    /// The same coarseness, except that a constant piece (`minorant == majorant`: a cell
+    /// whose bounds are one value, vacuum included) is never merged into a varying one: a
+    /// node holding a constant cell is taken only where all its cells have one bound. What
+    /// regular tracking asks for ([`crate::transmittance::RegularTracking`], at
+    /// [`Coarseness::COARSEST`]): its constant pieces stay exact (zero lookups), its
+    /// varying ones merge as far as the pyramid goes.
+    ///
+    /// ```
+    /// use volumetrics::medium::Coarseness;
+    ///
+    /// let c = Coarseness::COARSEST.keeping_constant();
+    /// assert!(c.keeps_constant() && !Coarseness::COARSEST.keeps_constant());
+    /// assert_eq!(c.extra_collisions(), f32::INFINITY);
+    /// ```
+    pub const fn keeping_constant(self) -> Self {
+        Self {
+            extra: self.extra,
+            keep_constant: true,
+        }
+    }
+
+    /// Whether constant pieces are kept apart ([`Coarseness::keeping_constant`]).
+    #[inline]
+    pub fn keeps_constant(self) -> bool {
+        self.keep_constant
+    }
 
     /// At most `extra_collisions >= 0` expected extra tentative collisions per piece.
     pub fn new(extra_collisions: f32) -> Result<Self, CoarsenessError> {
         if extra_collisions >= 0.0 {
-            Ok(Self(extra_collisions))
+            Ok(Self::at(extra_collisions))
         } else {
             Err(CoarsenessError)
         }
@@ -62,7 +107,7 @@ impl Coarseness {
     /// The bound on extra tentative collisions per piece.
     #[inline]
     pub fn extra_collisions(self) -> f32 {
-        self.0
+        self.extra
     }
 }
 
@@ -73,25 +118,32 @@ impl Default for Coarseness {
     }
 }
 
-/// One node of the pyramid: its bound and its spread (see [`MajorantTree`]).
+/// One node of the pyramid: its bound, its spread and its parent's (see [`MajorantTree`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Node {
     bound: CellBound,
-    spread: f32,
+    /// The node's spread, and the same where constant cells are kept apart ([`NEVER`] for a
+    /// node that holds a constant cell and is not uniform).
+    spread: [f32; 2],
+    /// The parent's spreads (infinite at the root): the walk climbs into the parent of a
+    /// node it steps into when this is small enough, with no second fetch.
+    parent_spread: [f32; 2],
 }
 
-/// One level of the pyramid.
-#[derive(Clone, Debug)]
+/// One level of the pyramid: where its nodes start in [`MajorantTree`]'s one array, its
+/// resolution and its linear-index strides `[1, rx, rx ry]`.
+#[derive(Clone, Copy, Debug)]
 struct Level {
+    offset: usize,
     resolution: [i32; 3],
-    nodes: Vec<Node>,
+    strides: [i32; 3],
 }
 
 impl Level {
+    /// The index of node `c` in the tree's array.
     #[inline(always)]
-    fn node(&self, c: [i32; 3]) -> Node {
-        let [rx, ry, _] = self.resolution;
-        self.nodes[((c[2] * ry + c[1]) * rx + c[0]) as usize]
+    fn index(&self, c: [i32; 3]) -> usize {
+        self.offset + (c[0] + c[1] * self.strides[1] + c[2] * self.strides[2]) as usize
     }
 }
 
@@ -105,6 +157,8 @@ struct Span {
     /// The sum of its cells' majorants, and their number.
     majorant_sum: f64,
     cells: u32,
+    /// Whether one of its cells is constant (`minorant == majorant`).
+    has_constant: bool,
     /// The node's spread (the largest of its own and its children's).
     spread: f32,
 }
@@ -119,6 +173,7 @@ impl Span {
         highest_minorant: 0.0,
         majorant_sum: 0.0,
         cells: 0,
+        has_constant: false,
         spread: 0.0,
     };
 
@@ -129,6 +184,7 @@ impl Span {
             highest_minorant: c.minorant,
             majorant_sum: c.majorant as f64,
             cells: 1,
+            has_constant: c.minorant == c.majorant,
             spread: 0.0,
         }
     }
@@ -143,6 +199,7 @@ impl Span {
             highest_minorant: self.highest_minorant.max(o.highest_minorant),
             majorant_sum: self.majorant_sum + o.majorant_sum,
             cells: self.cells + o.cells,
+            has_constant: self.has_constant || o.has_constant,
             spread: self.spread.max(o.spread),
         }
     }
@@ -152,16 +209,36 @@ impl Span {
     fn spread_at(&self, chord: f32) -> f32 {
         let mean = (self.majorant_sum / self.cells.max(1) as f64) as f32;
         let own = (self.bound.majorant - mean).max(0.0) * chord;
-        let uniform = self.lowest_majorant == self.bound.majorant
-            && self.highest_minorant == self.bound.minorant;
-        let own = if uniform {
+        let own = if self.is_uniform() {
             0.0
         } else {
             own.max(f32::MIN_POSITIVE)
         };
         own.max(self.spread)
     }
+
+    /// Whether every cell has the node's bounds.
+    fn is_uniform(&self) -> bool {
+        self.lowest_majorant == self.bound.majorant && self.highest_minorant == self.bound.minorant
+    }
+
+    /// The spreads `[plain, keeping constant cells apart]` of a node whose `spread` is set:
+    /// the second is [`NEVER`] where a constant cell would merge into unequal ones (and no
+    /// ancestor is taken either: a child that holds a constant cell and is not uniform has a
+    /// parent that is neither).
+    fn spreads(&self) -> [f32; 2] {
+        let kept = if self.has_constant && !self.is_uniform() {
+            NEVER
+        } else {
+            self.spread
+        };
+        [self.spread, kept]
+    }
 }
+
+/// The spread of a node no coarseness takes, not even [`Coarseness::COARSEST`]: NaN, for
+/// which every test `spread <= tolerance` (the only form the walk uses) is false.
+const NEVER: f32 = f32::NAN;
 
 /// The mean chord length of a box of sides `side` over isotropic uniformly placed lines,
 /// `4 V / S` (Cauchy's formula).
@@ -201,20 +278,31 @@ fn mean_chord(side: Vec3) -> f32 {
 /// it on coarse pieces; a node of equal majorants but unequal minorants has a tiny positive
 /// spread, so `c = 0` descends into it.
 ///
-/// **The walk.** Integer node coordinates per level, stepped as in Amanatides and Woo (1987);
-/// every face crossing is computed from the fine cell index of the face plane, `t0 + (K -
-/// g0) / g_d`, so a face shared by levels has one distance at all of them. After a step the
-/// walk climbs while the step left the parent node too, and descends (into the child the ray
-/// is in at that distance, by the same face distances) while a node is not good enough.
-/// Consecutive pieces with equal bounds merge; vacuum nodes are skipped whole.
+/// **The walk** (a hierarchical DDA, as Museth's HDDA for VDB trees and Cycles' octree walk,
+/// written here for a min/max pyramid). It starts at the node holding the ray's start that
+/// is good enough (a descent by the point), with the far-face distance `t_next` of that node
+/// on each axis from the face's fine cell index, `t0 + (K - g0) / g_d`, and the node's width
+/// in `t`, `dt = 2^level / |g_d|`. A step is Amanatides and Woo's (1987) at the current
+/// level: the axis whose face comes first, `t_next += dt` on it, the linear index by the
+/// level's stride. The node stepped into is fetched once (24 bytes: its bound, its
+/// spreads, its parent's spreads): where its parent is good enough the walk climbs (the
+/// parent's far faces are the node's, or one node width further on an axis where the node
+/// is in the parent's near half; `dt` doubles), where the node is not good enough it
+/// descends into the child holding the ray (on each axis, the near half while the mid
+/// plane's crossing `t_next - dt / 2` is still ahead, else the far half, whose far face is
+/// the node's; `dt` halves). A climb is met only across a parent's face: every ancestor of
+/// the current node is not good enough (spreads only grow upwards). Axes the ray does not
+/// move along (`+-0.0` components, or components so small that a node's width in `t` is not
+/// finite) keep the start's cell. Consecutive nodes with equal bounds merge into one piece;
+/// vacuum nodes are skipped whole.
 ///
-/// **What it costs** (measured, `docs/performance.md`): a piece of this walk costs about four
-/// flat DDA steps (a node fetch and a spread test per node entered, and a descent recomputes
-/// the child and three far faces), so at `Coarseness::BALANCED` it walks a ray of the smooth
-/// cloud in about the flat grid's time with a quarter of its pieces. Trackers therefore
-/// default to the two ends: the root (ratio tracking and the ray marchers, where one global
-/// piece is what pays) or the flat grid (delta tracking and the estimators that gain from
-/// tight pieces); the intermediate coarseness is there for users and for a cheaper walk.
+/// **What it costs** (measured, `docs/performance.md`): one step per node crossed and a few
+/// operations per level changed, so a piece costs about a flat DDA cell step plus the
+/// set-up; each tracker asks for the coarseness that pays for it: the root (ratio tracking
+/// and the ray marchers, where one global piece is what pays), [`Coarseness::BALANCED`]
+/// (delta tracking and its samplers), the root keeping constant pieces apart (regular
+/// tracking, [`Coarseness::keeping_constant`]) or the flat grid (the estimators that gain
+/// from tight pieces).
 ///
 /// ```
 /// use glam::Vec3;
@@ -241,9 +329,12 @@ fn mean_chord(side: Vec3) -> f32 {
 /// ```
 #[derive(Clone)]
 pub struct MajorantTree {
+    /// Every level's nodes, level `0` (the cells) first, x fastest within a level.
+    nodes: Vec<Node>,
     levels: Vec<Level>,
-    /// The fine cell resolution.
+    /// The fine cell resolution, and its last cell per axis as floats.
     resolution: [i32; 3],
+    last_cell: Vec3A,
     to_cell_scale: Vec3,
     to_cell_offset: Vec3,
 }
@@ -263,19 +354,14 @@ impl MajorantTree {
     pub(crate) fn new(cells: &[CellBound], resolution: [usize; 3], bounds: Aabb) -> Self {
         let res = resolution.map(|m| m as i32);
         let cell_size = bounds.extent() / Vec3::new(res[0] as f32, res[1] as f32, res[2] as f32);
-        // Per node: its bound and what its spread is made of.
-        let mut spans: Vec<Span> = cells.iter().map(|&c| Span::cell(c)).collect();
-        let mut levels = vec![Level {
-            resolution: res,
-            nodes: cells
-                .iter()
-                .map(|&bound| Node { bound, spread: 0.0 })
-                .collect(),
-        }];
-        let mut dims = res;
+        // Per level, per node: its bound and what its spread is made of.
+        let mut spans: Vec<Vec<Span>> = vec![cells.iter().map(|&c| Span::cell(c)).collect()];
+        let mut dims = vec![res];
         let mut scale = 1.0f32;
-        while dims != [1, 1, 1] {
-            let up = dims.map(|n| (n + 1) / 2);
+        while dims[dims.len() - 1] != [1, 1, 1] {
+            let below = dims[dims.len() - 1];
+            let fine = &spans[spans.len() - 1];
+            let up = below.map(|n| (n + 1) / 2);
             scale *= 2.0;
             let side = (cell_size * scale).min(bounds.extent());
             let chord = mean_chord(side);
@@ -286,9 +372,9 @@ impl MajorantTree {
                         let mut acc = Span::EMPTY;
                         for k in 0..8 {
                             let c = [2 * x + (k & 1), 2 * y + ((k >> 1) & 1), 2 * z + (k >> 2)];
-                            if (0..3).all(|a| c[a] < dims[a]) {
+                            if (0..3).all(|a| c[a] < below[a]) {
                                 acc = acc.join(
-                                    &spans[((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as usize],
+                                    &fine[((c[2] * below[1] + c[1]) * below[0] + c[0]) as usize],
                                 );
                             }
                         }
@@ -297,22 +383,36 @@ impl MajorantTree {
                     }
                 }
             }
+            spans.push(next);
+            dims.push(up);
+        }
+        let mut levels = Vec::with_capacity(dims.len());
+        let mut nodes = Vec::with_capacity(spans.iter().map(Vec::len).sum());
+        for (l, (level, &d)) in spans.iter().zip(&dims).enumerate() {
+            let parent = |i: usize| {
+                let Some((up, &pd)) = spans.get(l + 1).zip(dims.get(l + 1)) else {
+                    return [f32::INFINITY; 2];
+                };
+                let i = i as i32;
+                let c = [i % d[0], (i / d[0]) % d[1], i / (d[0] * d[1])].map(|c| c >> 1);
+                up[((c[2] * pd[1] + c[1]) * pd[0] + c[0]) as usize].spreads()
+            };
             levels.push(Level {
-                resolution: up,
-                nodes: next
-                    .iter()
-                    .map(|s| Node {
-                        bound: s.bound,
-                        spread: s.spread,
-                    })
-                    .collect(),
+                offset: nodes.len(),
+                resolution: d,
+                strides: [1, d[0], d[0] * d[1]],
             });
-            spans = next;
-            dims = up;
+            nodes.extend(level.iter().enumerate().map(|(i, s)| Node {
+                bound: s.bound,
+                spread: if l == 0 { [0.0; 2] } else { s.spreads() },
+                parent_spread: parent(i),
+            }));
         }
         Self {
+            nodes,
             levels,
             resolution: res,
+            last_cell: Vec3A::new(res[0] as f32, res[1] as f32, res[2] as f32) - Vec3A::ONE,
             to_cell_scale: cell_size.recip(),
             to_cell_offset: -bounds.min() / cell_size,
         }
@@ -323,24 +423,29 @@ impl MajorantTree {
         self.levels.len()
     }
 
+    /// The root node.
+    #[inline(always)]
+    fn root_node(&self) -> Node {
+        self.nodes.last().copied().unwrap_or_default()
+    }
+
     /// The root's bound: the global majorant and minorant.
     pub fn root(&self) -> CellBound {
-        self.levels
-            .last()
-            .map_or_else(CellBound::default, |l| l.nodes[0].bound)
+        self.root_node().bound
     }
 
     /// Whether `coarseness` takes the root as it is: then the pieces along any ray are the
     /// one global piece.
     #[inline(always)]
     pub(crate) fn root_suffices(&self, coarseness: Coarseness) -> bool {
-        self.levels
-            .last()
-            .is_some_and(|l| l.nodes[0].spread <= coarseness.0)
+        self.root_node().spread[coarseness.keep_constant as usize] <= coarseness.extra
     }
 
     /// The pieces along `ray` over the clipped `[t0, t1]` (`t0 < t1`, inside the box), at
-    /// `coarseness`, its faces placed by `rule`.
+    /// `coarseness`: the walk starts at the node holding the start that is good enough (a
+    /// descent by the point), its far faces computed from their fine cell index, `t0 + (K -
+    /// g0) / g_d`; or, where `rule` snaps (a nearest grid's [`FaceRule`]), at the rule's
+    /// distances, as the flat DDA places them.
     pub(crate) fn walk<R: FaceRule>(
         &self,
         ray: &Ray,
@@ -349,52 +454,123 @@ impl MajorantTree {
         coarseness: Coarseness,
         rule: R,
     ) -> TreeWalk<'_, R> {
-        let g0 = (ray.at(t0) * self.to_cell_scale + self.to_cell_offset).to_array();
-        let gd = (ray.direction() * self.to_cell_scale).to_array();
+        let g0 = Vec3A::from(ray.at(t0)) * Vec3A::from(self.to_cell_scale)
+            + Vec3A::from(self.to_cell_offset);
+        let gd = Vec3A::from(ray.direction()) * Vec3A::from(self.to_cell_scale);
+        let inv = gd.recip();
         let top = self.levels.len() - 1;
+        let mode = coarseness.keep_constant as usize;
+        // The fine cell of the start (clamped to the grid first: a NaN goes to `0`), and the
+        // node holding it that the walk starts at: the first on the way down from the root
+        // that is good enough.
+        let g = g0.max(Vec3A::ZERO).min(self.last_cell).to_array();
+        let mut fine: [i32; 3] = g.map(|g| g as i32);
+        if R::SNAPS {
+            // The fine cell holding the lookup's own voxel at `t0` (see `VoxelFaces`).
+            let last = self.last_cell.to_array();
+            for a in 0..3 {
+                fine[a] = (rule.cell(a, fine[a] as usize, t0) as i32).clamp(0, last[a] as i32);
+            }
+        }
+        // (The root is not good enough, or the walk would not be asked for.)
+        let mut level = top.saturating_sub(1);
+        while level > 0
+            && !takes(
+                self.nodes[self.levels[level].index(fine.map(|f| f >> level))].spread[mode],
+                coarseness.extra,
+            )
+        {
+            level -= 1;
+        }
+        let c = fine.map(|f| f >> level);
+        // An axis moves when a node's width in `t` is finite at every level (else the ray
+        // crosses no face of it over any distance an f32 walk reaches: it stays in the cell
+        // it starts in, as in the flat DDA, whose face distance is then infinite).
+        let (up, down) = (gd.cmpgt(Vec3A::ZERO), gd.cmplt(Vec3A::ZERO));
+        let moving = (up | down) & (inv * power_of_two(top + 1)).is_finite_mask();
+        // The far face's fine index: the node's upper face moving up, its lower one moving
+        // down (a point that truncates onto the lower face moving down starts with an empty
+        // stretch there); the node's width in fine cells is `2^level`.
+        let width = Vec3A::splat(power_of_two(level));
+        let corner = Vec3A::new(c[0] as f32, c[1] as f32, c[2] as f32);
+        let face = Vec3A::select(up, (corner + Vec3A::ONE) * width, corner * width);
+        let inf = Vec3A::INFINITY;
+        let t_next = Vec3A::select(moving, Vec3A::splat(t0) + (face - g0) * inv, inf);
+        let delta = Vec3A::select(moving, inv.abs() * width, inf);
+        let (up, down) = ((up & moving).bitmask(), (down & moving).bitmask());
+        let step: [i32; 3] =
+            std::array::from_fn(|a| ((up >> a) & 1) as i32 - ((down >> a) & 1) as i32);
+        let here = self.levels[level];
         let mut walk = TreeWalk {
             tree: self,
-            g0,
-            gd,
-            inv: gd.map(f32::recip),
-            step: gd.map(|d| (d > 0.0) as i32 - (d < 0.0) as i32),
-            t0,
-            level: top,
-            c: [0; 3],
-            exit: [f32::INFINITY; 3],
+            level,
+            c,
+            index: here.index(c),
+            dims: here.resolution,
+            strides: std::array::from_fn(|a| step[a] * here.strides[a]),
+            step,
+            fixed: fine,
+            t_next: t_next.into(),
+            delta: delta.into(),
             t: t0,
             t_end: t1,
-            tolerance: coarseness.0,
+            tolerance: coarseness.extra,
+            keep_constant: coarseness.keep_constant,
             done: false,
             rule,
         };
-        walk.set_exits();
+        if R::SNAPS {
+            for a in 0..3 {
+                walk.snap_far_face(a);
+            }
+        }
         walk
     }
 }
 
-/// The hierarchical DDA over a [`MajorantTree`], its faces placed by a [`FaceRule`].
+/// Whether a node of spread `spread` is good enough at `tolerance` (never for [`NEVER`]).
+#[inline(always)]
+fn takes(spread: f32, tolerance: f32) -> bool {
+    spread <= tolerance
+}
+
+/// `2^k` as an f32, exactly (`k <= 127`).
+#[inline(always)]
+fn power_of_two(k: usize) -> f32 {
+    f32::from_bits((127 + k as u32) << 23)
+}
+
+/// The hierarchical DDA over a [`MajorantTree`]: one Amanatides-Woo DDA per level, with
+/// incremental face distances (`t_next += dt`, `dt` the level's node width in `t`), which
+/// descends into the child holding the ray where a node is not good enough and climbs where
+/// the ray steps into a node whose parent is. Its face distances are the rule's where `R`
+/// snaps ([`FaceRule`]: a nearest grid's, so that every lookup in a piece reads a voxel of
+/// the piece's node); the geometric, incremental ones compile as without it.
 #[derive(Clone)]
 pub(crate) struct TreeWalk<'a, R> {
     tree: &'a MajorantTree,
-    /// The fine cell coordinate of the ray at `t0`.
-    g0: [f32; 3],
-    /// The direction in fine cell units per unit `t`.
-    gd: [f32; 3],
-    /// `1 / gd` (infinite on a zero component).
-    inv: [f32; 3],
-    step: [i32; 3],
-    t0: f32,
-    /// The current node: its level and coordinates there.
+    /// The current node: its level, coordinates there, and index in `nodes`.
     level: usize,
     c: [i32; 3],
+    index: usize,
+    /// The current level's resolution, and its linear-index change per step on each axis.
+    dims: [i32; 3],
+    strides: [i32; 3],
+    /// `+-1` on an axis the ray moves along, `0` on one it does not.
+    step: [i32; 3],
+    /// The fine cell of the ray on an axis it does not move along.
+    fixed: [i32; 3],
     /// Where the ray crosses the current node's far face on each axis (infinite on an axis
     /// it does not move along).
-    exit: [f32; 3],
+    t_next: [f32; 3],
+    /// The current level's node width in `t` on each axis (infinite where it does not move).
+    delta: [f32; 3],
     /// Where the ray enters the current node.
     t: f32,
     t_end: f32,
     tolerance: f32,
+    /// Which of a node's spreads the walk reads (`true`: constant cells kept apart).
+    keep_constant: bool,
     done: bool,
     rule: R,
 }
@@ -411,121 +587,160 @@ impl<R> fmt::Debug for TreeWalk<'_, R> {
 }
 
 impl<R: FaceRule> TreeWalk<'_, R> {
-    /// The distance at which the ray crosses the fine face plane `k` of axis `a` moving
-    /// `up` or down: geometric, or the rule's.
+    /// The rule's distance of the crossing of fine face `k` on axis `a` in the direction the
+    /// ray moves along it (only where `R` snaps).
     #[inline(always)]
-    fn face(&self, a: usize, k: i32, up: bool) -> f32 {
-        if R::SNAPS {
-            self.rule.face(a, k, up, self.t, self.t_end)
-        } else {
-            self.t0 + (k as f32 - self.g0[a]) * self.inv[a]
-        }
+    fn snapped_face(&self, a: usize, k: i32) -> f32 {
+        self.rule.face(a, k, self.step[a] > 0, self.t, self.t_end)
     }
 
-    /// The far-face distance of the current node on axis `a`.
+    /// Where `R` snaps: place the current node's far face on axis `a` (if the ray moves
+    /// along it) at the rule's distance, replacing the incremental one.
     #[inline(always)]
-    fn far_face(&self, a: usize) -> f32 {
-        match self.step[a] {
-            1 => self.face(
-                a,
-                ((self.c[a] + 1) << self.level).min(self.tree.resolution[a]),
-                true,
-            ),
-            -1 => self.face(a, self.c[a] << self.level, false),
-            _ => f32::INFINITY,
-        }
-    }
-
-    /// The far-face distances of the current node on every axis.
-    #[inline]
-    fn set_exits(&mut self) {
-        self.exit = [self.far_face(0), self.far_face(1), self.far_face(2)];
-    }
-
-    /// Descend from the current node while it is not good enough; its bound. The children
-    /// are those holding the fine cell of the ray's point at `t` (clamped to the current
-    /// node, so a point that rounds across one of its faces stays in it; a child the ray
-    /// only grazes at `t` has its far face at `t` and yields an empty stretch), and the far
-    /// faces are computed once, at the level the descent stops.
-    #[inline]
-    fn resolve(&mut self) -> CellBound {
-        let node = self.tree.levels[self.level].node(self.c);
-        if self.level == 0 || node.spread <= self.tolerance {
-            return node.bound;
-        }
-        let dt = self.t - self.t0;
-        let fine: [i32; 3] = std::array::from_fn(|a| {
-            let lo = self.c[a] << self.level;
-            let hi = (((self.c[a] + 1) << self.level).min(self.tree.resolution[a])) - 1;
-            let g = if self.step[a] == 0 {
-                self.g0[a]
+    fn snap_far_face(&mut self, a: usize) {
+        if R::SNAPS && self.step[a] != 0 {
+            let resolution = self.tree.levels[0].resolution[a];
+            let k = if self.step[a] > 0 {
+                ((self.c[a] + 1) << self.level).min(resolution)
             } else {
-                self.g0[a] + dt * self.gd[a]
+                self.c[a] << self.level
             };
-            // `as` truncates and saturates (NaN to 0): below 0 it may differ from the floor,
-            // but the clamp (to at least 0) takes both to the same cell.
-            let cell = (g as i32).clamp(lo, hi);
-            if R::SNAPS {
-                (self.rule.cell(a, cell as usize, self.t) as i32).clamp(lo, hi)
-            } else {
-                cell
-            }
-        });
-        let bound = loop {
-            self.level -= 1;
-            self.c = fine.map(|f| f >> self.level);
-            let node = self.tree.levels[self.level].node(self.c);
-            if self.level == 0 || node.spread <= self.tolerance {
-                break node.bound;
-            }
-        };
-        self.set_exits();
-        bound
+            self.t_next[a] = self.snapped_face(a, k);
+        }
     }
 
-    /// Leave the current node: step to its neighbour along the ray (climbing while the step
-    /// leaves the parent too and the parent is good enough: a node's spread is at most its
-    /// parent's, so a parent that is not good enough has no ancestor that is), or end the
-    /// walk.
-    #[inline]
+    /// Set the level's resolution, strides and the current node's index after a level change.
+    #[inline(always)]
+    fn enter_level(&mut self) {
+        let level = self.tree.levels[self.level];
+        self.dims = level.resolution;
+        self.strides = std::array::from_fn(|a| self.step[a] * level.strides[a]);
+        self.index = level.index(self.c);
+    }
+
+    /// The spread of the walk's mode among a node's two.
+    #[inline(always)]
+    fn spread(&self, spreads: &[f32; 2]) -> f32 {
+        if self.keep_constant {
+            spreads[1]
+        } else {
+            spreads[0]
+        }
+    }
+
+    /// Go down one level, into the child holding the ray at `t`: on each axis it moves
+    /// along, the near half of the node when the ray has not crossed the mid plane yet (its
+    /// crossing `t_next - dt / 2` is after `t`), else the far half, whose far face is the
+    /// node's; on the others, the half holding its fixed fine cell. The last node of a level
+    /// of odd resolution has no upper child: the ray is in the lower one (a point that
+    /// rounds past the box's upper face stays in the grid).
+    #[inline(always)]
+    // One loop over the axes indexes the walk's per-axis arrays together.
+    #[allow(clippy::needless_range_loop)]
+    fn descend(&mut self) {
+        self.level -= 1;
+        let shift = self.level;
+        let dims = self.tree.levels[self.level].resolution;
+        for a in 0..3 {
+            let child = if self.step[a] == 0 {
+                self.fixed[a] >> shift
+            } else {
+                let half = self.delta[a] * 0.5;
+                self.delta[a] = half;
+                let mid = if R::SNAPS {
+                    // The node's mid plane, fine face `(2 c + 1) 2^level` (the new level).
+                    self.snapped_face(a, (2 * self.c[a] + 1) << shift)
+                } else {
+                    self.t_next[a] - half
+                };
+                let mut near = self.t < mid;
+                // The upper half is the far one moving up, the near one moving down.
+                let mut upper = near == (self.step[a] < 0);
+                if upper && 2 * self.c[a] + 1 >= dims[a] {
+                    // No upper child (the last node of an odd level): the ray is in the
+                    // lower one, the near one moving up, the far one moving down.
+                    upper = false;
+                    near = self.step[a] > 0;
+                }
+                if near {
+                    self.t_next[a] = mid;
+                }
+                2 * self.c[a] + upper as i32
+            };
+            self.c[a] = child.min(dims[a] - 1);
+        }
+        self.enter_level();
+    }
+
+    /// Go up one level, into the parent, which the ray entered where it entered the current
+    /// node (it stepped across the parent's face): on each axis it moves along, the parent's
+    /// far face is a node width further unless the node is in the parent's far half.
+    #[inline(always)]
+    fn climb(&mut self) {
+        for a in 0..3 {
+            if self.step[a] != 0 {
+                let far_half = (self.c[a] & 1 == 1) == (self.step[a] > 0);
+                if !far_half {
+                    self.t_next[a] += self.delta[a];
+                }
+                self.delta[a] *= 2.0;
+            }
+            self.c[a] >>= 1;
+        }
+        self.level += 1;
+        self.enter_level();
+        if R::SNAPS {
+            for a in 0..3 {
+                self.snap_far_face(a);
+            }
+        }
+    }
+
+    /// Descend from the current node while it is not good enough; its bound.
+    #[inline(always)]
+    fn resolve(&mut self) -> CellBound {
+        loop {
+            let node = self.tree.nodes[self.index];
+            if self.level == 0 || self.spread(&node.spread) <= self.tolerance {
+                return node.bound;
+            }
+            self.descend();
+        }
+    }
+
+    /// Leave the current node: step to its neighbour along the ray, then climb while the
+    /// node stepped into has a parent that is good enough (a node's spread is at most its
+    /// parent's, and every ancestor of the current node is not good enough, so only a step
+    /// across the parent's face can meet such a parent); or end the walk.
+    #[inline(always)]
     fn advance(&mut self) {
-        let exit = self.exit;
-        let a = if exit[1] < exit[0] { 1 } else { 0 };
-        let a = if exit[2] < exit[a] { 2 } else { a };
-        if exit[a] >= self.t_end {
+        let n = self.t_next;
+        let a = if n[1] < n[0] { 1 } else { 0 };
+        let a = if n[2] < n[a] { 2 } else { a };
+        if n[a] >= self.t_end {
             self.t = self.t_end;
             self.done = true;
             return;
         }
         let next = self.c[a] + self.step[a];
-        if next < 0 || next >= self.tree.levels[self.level].resolution[a] {
+        if next < 0 || next >= self.dims[a] {
+            // Out through a face of the box: the last node runs to the clipped end.
             self.t = self.t_end;
             self.done = true;
             return;
         }
-        self.t = self.t.max(exit[a]);
-        let mut old = self.c[a];
         self.c[a] = next;
-        let mut climbed = false;
-        while self.level + 1 < self.tree.levels.len() && (self.c[a] >> 1) != (old >> 1) {
-            let parent = self.c.map(|c| c >> 1);
-            if self.tree.levels[self.level + 1].node(parent).spread > self.tolerance {
-                break;
-            }
-            self.level += 1;
-            old >>= 1;
-            self.c = parent;
-            climbed = true;
-        }
-        if climbed {
-            self.set_exits();
-        } else {
-            self.exit[a] = self.far_face(a);
+        self.t = self.t.max(n[a]);
+        self.t_next[a] += self.delta[a];
+        self.snap_far_face(a);
+        self.index = self.index.wrapping_add_signed(self.strides[a] as isize);
+        while self.spread(&self.tree.nodes[self.index].parent_spread) <= self.tolerance {
+            self.climb();
         }
     }
 
     /// The next run of nodes with equal bounds and a non-zero majorant.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn next_piece(&mut self) -> Option<MajorantSegment> {
         while !self.done {
             let bound = self.resolve();
@@ -546,5 +761,147 @@ impl<R: FaceRule> TreeWalk<'_, R> {
             }
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::uniform;
+
+    /// The bound the walk must give at fine cell coordinate `g`: descend from the root to
+    /// the first node that is good enough at `coarseness`, by the point alone.
+    fn reference(tree: &MajorantTree, g: Vec3, coarseness: Coarseness) -> CellBound {
+        let fine: [i32; 3] =
+            std::array::from_fn(|a| (g[a].max(0.0) as i32).min(tree.resolution[a] - 1));
+        let mut level = tree.levels.len() - 1;
+        loop {
+            let node = tree.nodes[tree.levels[level].index(fine.map(|f| f >> level))];
+            if level == 0 || node.spread[coarseness.keep_constant as usize] <= coarseness.extra {
+                return node.bound;
+            }
+            level -= 1;
+        }
+    }
+
+    /// Cells of hashed bounds (a third vacuum, some runs of equal bounds) over `resolution`.
+    fn cells(resolution: [usize; 3], seed: u32) -> Vec<CellBound> {
+        let n = resolution.iter().product::<usize>();
+        (0..n)
+            .map(|i| {
+                let h = (i as u32 ^ seed)
+                    .wrapping_mul(2_654_435_761)
+                    .rotate_left(11)
+                    % 97;
+                // A third vacuum, a tenth constant, the rest varying.
+                let m = if h < 30 { 0.0 } else { (h / 8) as f32 };
+                CellBound {
+                    majorant: m,
+                    minorant: if h % 10 == 3 { m } else { m * 0.5 },
+                }
+            })
+            .collect()
+    }
+
+    /// Every piece's bound is the node the point descent finds at the piece's interior
+    /// points (at every coarseness, plain and keeping constant cells apart; where constant
+    /// cells are kept apart, a piece over a constant cell is that cell's bound), the pieces are ordered and contiguous except over vacuum, and the walk ends at
+    /// the clipped end: on random rays, rays on node faces and edges (several levels' planes
+    /// at once), axis-parallel rays with `+-0.0` components, and rays starting inside.
+    #[test]
+    fn pieces_are_the_nodes_the_point_descent_finds() {
+        let mut rng = rand_pcg::Pcg64Mcg::new(17);
+        let mut u = move || uniform(&mut rng);
+        let bounds = Aabb::new(Vec3::new(-1.0, 0.0, 2.0), Vec3::new(3.0, 2.0, 3.0)).unwrap();
+        let mut checked = 0;
+        for (r, resolution) in [[16, 16, 16], [12, 5, 7], [1, 9, 2], [3, 1, 1], [32, 4, 8]]
+            .into_iter()
+            .enumerate()
+        {
+            let tree = MajorantTree::new(&cells(resolution, r as u32), resolution, bounds);
+            let res = Vec3::new(
+                resolution[0] as f32,
+                resolution[1] as f32,
+                resolution[2] as f32,
+            );
+            let cell = bounds.extent() / res;
+            for i in 0..3000 {
+                // Origins and targets on the lattice of level-2 node faces (fine index a
+                // multiple of 4) for some rays, anywhere for others.
+                let mut pick = |lattice: bool| {
+                    let g = Vec3::new(u(), u(), u()) * (res + 2.0) - 1.0;
+                    let g = if lattice { (g / 4.0).round() * 4.0 } else { g };
+                    bounds.min() + g * cell
+                };
+                let o = pick(i % 4 == 0);
+                let mut d = pick(i % 3 == 0) - o;
+                for a in 0..3 {
+                    if (i >> (a + 2)) % 5 == 0 {
+                        d[a] = if i % 2 == 0 { 0.0 } else { -0.0 };
+                    }
+                }
+                let Ok(ray) = Ray::new(o, d) else { continue };
+                let Some((t0, t1)) = bounds.clip_inside(&ray, 0.0, f32::INFINITY) else {
+                    continue;
+                };
+                let t0 = if i % 7 == 0 { 0.5 * (t0 + t1) } else { t0 };
+                if t0 >= t1 {
+                    continue;
+                }
+                for (tolerance, keep) in [1e-30, 0.3, 2.0, 20.0, f32::INFINITY]
+                    .into_iter()
+                    .flat_map(|t| [(t, false), (t, true)])
+                {
+                    let coarseness = Coarseness::new(tolerance).unwrap();
+                    let coarseness = if keep {
+                        coarseness.keeping_constant()
+                    } else {
+                        coarseness
+                    };
+                    if tree.root_suffices(coarseness) {
+                        // Never where a constant cell would merge into varying ones (every
+                        // grid here has both).
+                        assert!(!keep, "{resolution:?}: the root taken at {coarseness:?}");
+                        continue;
+                    }
+                    let mut walk = tree.walk(&ray, t0, t1, coarseness, super::super::voxel_faces::Geometric);
+                    let mut last = t0;
+                    while let Some(p) = walk.next_piece() {
+                        assert!(p.t_min >= last && p.t_min < p.t_max && p.t_max <= t1);
+                        last = p.t_max;
+                        let slack = 1e-4 * (p.t_max.abs() + 1.0);
+                        if p.t_max - p.t_min <= 2.0 * slack {
+                            continue;
+                        }
+                        // Fractions off every dyadic one: a ray through a node's edge touches
+                        // the nodes beyond the edge only there.
+                        for k in 1..8 {
+                            let f = (k as f32 * 0.618_034).fract();
+                            let t = p.t_min + slack + (p.t_max - p.t_min - 2.0 * slack) * f;
+                            let g = ray.at(t) * tree.to_cell_scale + tree.to_cell_offset;
+                            let want = reference(&tree, g, coarseness);
+                            let fine = g.floor().clamp(Vec3::ZERO, res - 1.0);
+                            let cell =
+                                tree.nodes[tree.levels[0].index(fine.to_array().map(|f| f as i32))];
+                            if keep && cell.bound.minorant == cell.bound.majorant {
+                                assert_eq!(
+                                    p.minorant, p.majorant,
+                                    "{coarseness:?}: {p:?} over a constant cell"
+                                );
+                            }
+                            assert_eq!(
+                                (p.majorant, p.minorant),
+                                (want.majorant, want.minorant),
+                                "{resolution:?} ray {i} {ray:?} {coarseness:?} at {t} \
+                                 in {p:?}"
+                            );
+                        }
+                        checked += 1;
+                    }
+                    assert!(walk.done && walk.t == t1);
+                }
+            }
+        }
+        assert!(checked > 20_000, "{checked}");
     }
 }
