@@ -685,8 +685,11 @@ fn rule(out: &mut String, table: &Report) {
          `Coarseness::COARSEST.keeping_constant()`: constant pieces are never merged into \
          varying ones (so they stay exact, with zero lookups), varying cells merge as far as \
          the pyramid goes (its residual ratio tracking, like ratio tracking, loses variance as \
-         the bound loosens); neither grid here has a constant 16^3 cell, so it walks the \
-         global piece on both. Next-flight, power-series CMF, next-flight power series, \
+         the bound loosens). On the smooth cloud no 16^3 cell is constant, so it walks the \
+         global piece; the high-contrast grid has constant cells, which it keeps apart (about \
+         4 pieces and 8.5 lookups per estimate, against 32 on the global piece), at more \
+         variance and time than the global piece: its line misses the rule there (0.73x and \
+         0.85x per ns in two runs of this session, the flat cells 0.67x). Next-flight, power-series CMF, next-flight power series, \
          unidirectional and bidirectional keep the flat grid's pieces (`FINEST`): they gain \
          from tight pieces.\n",
     );

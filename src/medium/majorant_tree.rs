@@ -864,7 +864,13 @@ mod tests {
                         assert!(!keep, "{resolution:?}: the root taken at {coarseness:?}");
                         continue;
                     }
-                    let mut walk = tree.walk(&ray, t0, t1, coarseness, super::super::voxel_faces::Geometric);
+                    let mut walk = tree.walk(
+                        &ray,
+                        t0,
+                        t1,
+                        coarseness,
+                        super::super::voxel_faces::Geometric,
+                    );
                     let mut last = t0;
                     while let Some(p) = walk.next_piece() {
                         assert!(p.t_min >= last && p.t_min < p.t_max && p.t_max <= t1);
