@@ -328,7 +328,10 @@ where
     V: TrackVisitor,
 {
     let mut walked = false;
-    for segment in medium.majorants_with(ray, 0.0, t_max, coarseness) {
+    // Driven in place (not moved into a `for` loop: the pieces' iterator is a large enum,
+    // and the move was a `memcpy` per walk; callgrind, `coarseness --count`).
+    let mut pieces = medium.majorants_with(ray, 0.0, t_max, coarseness);
+    for segment in pieces.by_ref() {
         if is_rare(&segment, !walked) {
             let entry = (segment.t_min, walked);
             return walk_rare(medium, ray, t_max, entry, coarseness, rng, visitor);

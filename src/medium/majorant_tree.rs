@@ -446,6 +446,7 @@ impl MajorantTree {
     /// descent by the point), its far faces computed from their fine cell index, `t0 + (K -
     /// g0) / g_d`; or, where `rule` snaps (a nearest grid's [`FaceRule`]), at the rule's
     /// distances, as the flat DDA places them.
+    #[inline(always)]
     pub(crate) fn walk<R: FaceRule>(
         &self,
         ray: &Ray,

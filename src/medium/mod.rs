@@ -167,7 +167,7 @@ impl<M: Medium + ?Sized> Medium for &M {
 
     const VECTORISED_LOOKUP: bool = M::VECTORISED_LOOKUP;
 
-    #[inline]
+    #[inline(always)]
     fn coefficients(&self, p: Vec3) -> Coefficients {
         (**self).coefficients(p)
     }
@@ -197,7 +197,9 @@ impl<M: Medium + ?Sized> Medium for &M {
         (**self).single_majorant(ray, t_min, t_max)
     }
 
-    #[inline]
+    /// Always inlined, as the media's own are: the walk over several pieces then builds
+    /// the pieces' iterator in place rather than copying it out of a call.
+    #[inline(always)]
     fn majorants_with(
         &self,
         ray: &Ray,
