@@ -172,7 +172,7 @@ impl<M: Medium + ?Sized> Medium for &M {
         (**self).coefficients(p)
     }
 
-    #[inline]
+    #[inline(always)]
     fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
         (**self).coefficients_x4(points, lanes)
     }
