@@ -445,7 +445,8 @@ impl MajorantTree {
     /// `coarseness`: the walk starts at the node holding the start that is good enough (a
     /// descent by the point), its far faces computed from their fine cell index, `t0 + (K -
     /// g0) / g_d`; or, where `rule` snaps (a nearest grid's [`FaceRule`]), at the rule's
-    /// distances, as the flat DDA places them.
+    /// distances, as the flat DDA places them. Always inlined: the walk is then built in
+    /// place in the pieces' iterator, not returned and copied into it.
     #[inline(always)]
     pub(crate) fn walk<R: FaceRule>(
         &self,

@@ -167,6 +167,10 @@ impl<M: Medium + ?Sized> Medium for &M {
 
     const VECTORISED_LOOKUP: bool = M::VECTORISED_LOOKUP;
 
+    /// Always inlined (and the four-lane lookup), as the media's own are: a walk over
+    /// `&Grid` paid a call per lookup that one over `Grid` does not (callgrind, `coarseness
+    /// --count`: delta tracking under a global majorant 1551 -> 1491 instructions per
+    /// estimate).
     #[inline(always)]
     fn coefficients(&self, p: Vec3) -> Coefficients {
         (**self).coefficients(p)
