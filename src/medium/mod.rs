@@ -167,12 +167,16 @@ impl<M: Medium + ?Sized> Medium for &M {
 
     const VECTORISED_LOOKUP: bool = M::VECTORISED_LOOKUP;
 
-    #[inline]
+    /// Always inlined (and the four-lane lookup), as the media's own are: a walk over
+    /// `&Grid` paid a call per lookup that one over `Grid` does not (callgrind, `coarseness
+    /// --count`: delta tracking under a global majorant 1551 -> 1491 instructions per
+    /// estimate).
+    #[inline(always)]
     fn coefficients(&self, p: Vec3) -> Coefficients {
         (**self).coefficients(p)
     }
 
-    #[inline]
+    #[inline(always)]
     fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
         (**self).coefficients_x4(points, lanes)
     }
@@ -197,7 +201,9 @@ impl<M: Medium + ?Sized> Medium for &M {
         (**self).single_majorant(ray, t_min, t_max)
     }
 
-    #[inline]
+    /// Always inlined, as the media's own are: the walk over several pieces then builds
+    /// the pieces' iterator in place rather than copying it out of a call.
+    #[inline(always)]
     fn majorants_with(
         &self,
         ray: &Ray,
