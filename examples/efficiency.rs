@@ -672,7 +672,8 @@ fn rule(out: &mut String, table: &Report) {
          their cost, lookups plus pieces, and a piece of the hierarchical walk costs about one \
          tentative collision. `examples/coarseness.rs --count` measured it (callgrind, \
          instructions per estimate, exact; delta tracking on the smooth cloud, 16^3 grid): \
-         global majorant 1548, flat cells (`FINEST`) 2414, `BALANCED` 1868 (and in a sweep \
+         global majorant 1491, `BALANCED` 1899 on this code (1548, 2414 flat and 1868 on the \
+         branch that chose it; and in a sweep \
          before the walk's last changes: coarseness 0.25 1850, 0.5 1772, 1 1761, 2 and 4 1765, \
          8 2247 with near-global lookups and several pieces, the root 1571; on the \
          high-contrast grid global 3103, flat 2167, coarseness 1 2339). One coarseness for both \
