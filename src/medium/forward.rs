@@ -1,6 +1,6 @@
 //! What a wrapper that changes only the majorants of a medium forwards unchanged: the lookups
 //! (`coefficients`, `coefficients_x4`, `VECTORISED_LOOKUP`), the emission, and the closed-form
-//! optical depth. One definition for `canonical::ScaledMajorant` and
+//! optical depth; and what a grid forwards to its majorant grid. One definition for `canonical::ScaledMajorant` and
 //! [`super::StochasticMajorant`] (and the closed form for [`super::AtCoarseness`], whose
 //! lookups are always inlined).
 
@@ -46,4 +46,53 @@ macro_rules! forward_optical_depth {
     };
 }
 
-pub(crate) use {forward_lookups, forward_optical_depth};
+/// Inside `impl Medium` for a grid whose pieces are those of the
+/// [`MajorantGrid`](super::MajorantGrid) in field `$grid` ([`super::Grid`],
+/// [`super::SparseGrid`]): `majorants`, `single_majorant` and their `_with` forms (the
+/// pyramid's pieces at a coarseness), each the majorant grid's own query.
+macro_rules! majorants_of_grid {
+    ($grid:ident) => {
+        #[inline(always)]
+        fn majorants(&self, ray: &$crate::Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
+            self.$grid.along(ray, t_min, t_max)
+        }
+
+        /// The one piece of a one-cell majorant grid (a global majorant).
+        #[inline(always)]
+        fn single_majorant(
+            &self,
+            ray: &$crate::Ray,
+            t_min: f32,
+            t_max: f32,
+        ) -> Option<Option<$crate::medium::MajorantSegment>> {
+            self.$grid.single(ray, t_min, t_max)
+        }
+
+        /// The majorant grid's pieces at `coarseness`, by its pyramid
+        /// ([`MajorantGrid::along_with`](crate::medium::MajorantGrid::along_with)).
+        #[inline(always)]
+        fn majorants_with(
+            &self,
+            ray: &$crate::Ray,
+            t_min: f32,
+            t_max: f32,
+            coarseness: $crate::medium::Coarseness,
+        ) -> Self::Majorants<'_> {
+            self.$grid.along_with(ray, t_min, t_max, coarseness)
+        }
+
+        /// One piece where the majorant grid has one cell or its pyramid's root suffices.
+        #[inline(always)]
+        fn single_majorant_with(
+            &self,
+            ray: &$crate::Ray,
+            t_min: f32,
+            t_max: f32,
+            coarseness: $crate::medium::Coarseness,
+        ) -> Option<Option<$crate::medium::MajorantSegment>> {
+            self.$grid.single_with(ray, t_min, t_max, coarseness)
+        }
+    };
+}
+
+pub(crate) use {forward_lookups, forward_optical_depth, majorants_of_grid};

@@ -6,10 +6,8 @@ mod lanes;
 mod sse2;
 
 use super::lanes::scalar_x4;
-use super::{
-    Coarseness, Coefficients, Coefficients4, DensityScale, MajorantSegment, Medium, Points4,
-};
-use crate::{Aabb, Ray};
+use super::{Coefficients, Coefficients4, DensityScale, Medium, Points4};
+use crate::Aabb;
 use glam::{UVec3, Vec3, Vec3A};
 use std::fmt;
 
@@ -294,7 +292,7 @@ impl Grid {
     }
 
     /// The same grid with the majorant grid's min/max pyramid in use (`true`, the default:
-    /// each tracker gets pieces at its own [`Coarseness`], see [`super::MajorantTree`]) or
+    /// each tracker gets pieces at its own [`Coarseness`](super::Coarseness), see [`super::MajorantTree`]) or
     /// not (`false`: the flat DDA over the cells for every tracker). A later rebuild of the
     /// majorant grid (another resolution, interpolation, box or scale) turns it back on.
     pub fn with_majorant_hierarchy(mut self, hierarchical: bool) -> Self {
@@ -596,43 +594,5 @@ impl Medium for Grid {
         }
     }
 
-    #[inline(always)]
-    fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
-        self.majorants.along(ray, t_min, t_max)
-    }
-
-    /// The one piece of a one-cell majorant grid (a global majorant).
-    #[inline(always)]
-    fn single_majorant(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-    ) -> Option<Option<MajorantSegment>> {
-        self.majorants.single(ray, t_min, t_max)
-    }
-
-    /// The majorant grid's pieces at `coarseness`, by its pyramid ([`MajorantGrid::along_with`]).
-    #[inline(always)]
-    fn majorants_with(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-        coarseness: Coarseness,
-    ) -> Self::Majorants<'_> {
-        self.majorants.along_with(ray, t_min, t_max, coarseness)
-    }
-
-    /// One piece where the majorant grid has one cell or its pyramid's root suffices.
-    #[inline(always)]
-    fn single_majorant_with(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-        coarseness: Coarseness,
-    ) -> Option<Option<MajorantSegment>> {
-        self.majorants.single_with(ray, t_min, t_max, coarseness)
-    }
+    super::forward::majorants_of_grid!(majorants);
 }

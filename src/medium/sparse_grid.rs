@@ -7,10 +7,10 @@ mod vol;
 use super::grid::{blend, check_overflow, continuous_index, densest, index_map};
 use super::voxel_blocks::{Range, VoxelBlocks};
 use super::{
-    Coarseness, Coefficients, DensityScale, Grid, GridError, GridMajorants, Interpolation,
-    MajorantGrid, MajorantGridError, MajorantSegment, Medium,
+    Coefficients, DensityScale, Grid, GridError, GridMajorants, Interpolation, MajorantGrid,
+    MajorantGridError, Medium,
 };
-use crate::{Aabb, Ray};
+use crate::Aabb;
 use bricks::{BRICK, BRICK_SHIFT, BRICK_VOXELS, Bricks, EMPTY, local};
 use glam::{UVec3, Vec3, Vec3A};
 use std::fmt;
@@ -259,7 +259,7 @@ impl SparseGrid {
     }
 
     /// The same grid with the majorant grid's min/max pyramid in use (`true`, the default:
-    /// each tracker gets pieces at its own [`Coarseness`], see [`super::MajorantTree`]) or
+    /// each tracker gets pieces at its own [`Coarseness`](super::Coarseness), see [`super::MajorantTree`]) or
     /// not (`false`: the flat DDA over the cells for every tracker, so a ray through empty
     /// bricks costs no lookup whatever the tracker). As [`Grid::with_majorant_hierarchy`].
     pub fn with_majorant_hierarchy(mut self, hierarchical: bool) -> Self {
@@ -423,43 +423,5 @@ impl Medium for SparseGrid {
         self.scale.coefficients(self.density(p))
     }
 
-    #[inline(always)]
-    fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
-        self.majorants.along(ray, t_min, t_max)
-    }
-
-    /// The one piece of a one-cell majorant grid (a global majorant).
-    #[inline(always)]
-    fn single_majorant(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-    ) -> Option<Option<MajorantSegment>> {
-        self.majorants.single(ray, t_min, t_max)
-    }
-
-    /// The pieces at `coarseness` from the majorant grid's pyramid (as for [`Grid`]).
-    #[inline(always)]
-    fn majorants_with(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-        coarseness: Coarseness,
-    ) -> Self::Majorants<'_> {
-        self.majorants.along_with(ray, t_min, t_max, coarseness)
-    }
-
-    /// One piece where the majorant grid has one cell or its pyramid's root suffices.
-    #[inline(always)]
-    fn single_majorant_with(
-        &self,
-        ray: &Ray,
-        t_min: f32,
-        t_max: f32,
-        coarseness: Coarseness,
-    ) -> Option<Option<MajorantSegment>> {
-        self.majorants.single_with(ray, t_min, t_max, coarseness)
-    }
+    super::forward::majorants_of_grid!(majorants);
 }
