@@ -8,8 +8,15 @@
 //! outcomes by medium kind and `t_max` class; with `--write`, replaces the table in
 //! docs/stability-suite.md; with `--profile`, also prints lookups and time per estimator.
 //!
+//! The full run takes hours on two cores, so it runs in shards: `--from A` runs the cases
+//! `A..N`, `--shard FILE` saves the outcome (with the commit it ran), and `--merge FILE...`
+//! tiles shards into the table of one run over `0..N` (the same numbers: each case is seeded
+//! from its number), refusing shards of different code or with gaps.
+//!
 //! ```text
-//! cargo run --release --example torture -- [N] [--threads T] [--seconds S] [--write] [--profile]
+//! cargo run --release --example torture -- [N] [--from A] [--threads T] [--seconds S] \
+//!     [--shard FILE] [--write] [--profile]
+//! cargo run --release --example torture -- --merge FILE... [--write]
 //! ```
 
 #[path = "../tests/torture.rs"]
@@ -18,6 +25,7 @@ mod suite;
 
 use std::time::{Duration, Instant};
 use suite::runner::run_cases;
+use suite::shard::Shard;
 
 /// The value after `flag` in `args`, parsed.
 fn option<T: std::str::FromStr>(args: &[String], flag: &str) -> Option<T> {
@@ -25,51 +33,136 @@ fn option<T: std::str::FromStr>(args: &[String], flag: &str) -> Option<T> {
     args.get(i + 1)?.parse().ok()
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let n: usize = args
-        .first()
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(1_000_000);
-    let threads = option(&args, "--threads")
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let limit = option::<f64>(&args, "--seconds").map(Duration::from_secs_f64);
-    let write = args.iter().any(|a| a == "--write");
-    let profile = args.iter().any(|a| a == "--profile");
-    std::panic::set_hook(Box::new(|_| {}));
-    let start = Instant::now();
-    let progress = |done: usize| {
-        let s = start.elapsed().as_secs_f64();
-        eprintln!("{done} cases in {s:.0} s ({:.1} cases/s)", done as f64 / s);
+/// The code this binary runs: `git rev-parse HEAD`, `+dirty` where sources differ from it.
+fn code() -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
-    let run = run_cases(0..n, threads, limit, profile, &progress);
-    let ran = run.cases.end;
-    let seconds = run.elapsed.as_secs_f64();
+    let head = git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    let dirty = git(&[
+        "status",
+        "--porcelain",
+        "--",
+        "src",
+        "tests",
+        "examples",
+        "Cargo.toml",
+    ])
+    .is_none_or(|s| !s.is_empty());
+    format!("{head}{}", if dirty { "+dirty" } else { "" })
+}
+
+/// The report of a run or of merged shards: the header, the table, the slowest cases.
+fn report(shard: &Shard, asked: usize, stopped: Option<Duration>, shards: usize) -> String {
+    let (a, b) = (shard.cases.start, shard.cases.end);
+    let ran = b - a;
     let mut out = format!(
-        "{ran} cases{} (seed {:#x}, cases `0..{ran}`, each seeded from its number) in {seconds:.0} s \
-         on {threads} threads ({:.1} cases/s); {} skipped (constructor refused the random \
+        "{ran} cases{} (seed {:#x}, cases `{a}..{b}`, each seeded from its number{}) in \
+         {:.0} s on {} threads ({:.1} cases/s); {} skipped (constructor refused the random \
          arguments).\n\n",
-        if ran < n {
-            format!(
-                " of {n} (stopped after {:.0} s)",
-                limit.unwrap_or_default().as_secs_f64()
-            )
+        match stopped {
+            Some(limit) if b < asked => format!(
+                " of {} (stopped after {:.0} s)",
+                asked - a,
+                limit.as_secs_f64()
+            ),
+            _ => String::new(),
+        },
+        suite::SEED,
+        if shards > 1 {
+            format!("; {shards} shards of commit {}", shard.code)
         } else {
             String::new()
         },
-        suite::SEED,
-        ran as f64 / seconds,
-        run.tally.skipped,
+        shard.seconds,
+        shard.threads,
+        ran as f64 / shard.seconds,
+        shard.tally.skipped,
     );
-    out.push_str(&run.tally.table());
+    out.push_str(&shard.tally.table());
     out.push_str("\nSlowest cases: ");
-    let slowest: Vec<_> = run
+    let slowest: Vec<_> = shard
         .slowest
         .iter()
         .map(|(ms, case, kind)| format!("{case} ({kind}, {ms:.0} ms)"))
         .collect();
     out.push_str(&slowest.join(", "));
     out.push_str(".\n");
+    out
+}
+
+/// Replaces the table between the markers of docs/stability-suite.md with `out`.
+fn write_table(out: &str) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/stability-suite.md");
+    let doc = std::fs::read_to_string(path).expect("docs/stability-suite.md");
+    let (open, close) = ("<!-- torture-table -->", "<!-- /torture-table -->");
+    let (Some(a), Some(b)) = (doc.find(open), doc.find(close)) else {
+        eprintln!("no {open} ... {close} markers in {path}");
+        return;
+    };
+    let updated = format!("{}{open}\n{out}{}", &doc[..a], &doc[b..]);
+    std::fs::write(path, updated).expect("write docs/stability-suite.md");
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let write = args.iter().any(|a| a == "--write");
+    if let Some(i) = args.iter().position(|a| a == "--merge") {
+        let files: Vec<&String> = args[i + 1..]
+            .iter()
+            .take_while(|a| !a.starts_with("--"))
+            .collect();
+        let shards: Result<Vec<Shard>, String> = files
+            .iter()
+            .map(|f| {
+                let text = std::fs::read_to_string(f).map_err(|e| format!("{f}: {e}"))?;
+                Shard::parse(&text).map_err(|e| format!("{f}: {e}"))
+            })
+            .collect();
+        let merged = match shards.and_then(Shard::merge) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("cannot merge: {e}");
+                std::process::exit(1);
+            }
+        };
+        let out = report(&merged, merged.cases.end, None, files.len());
+        print!("{out}");
+        if write {
+            write_table(&out);
+        }
+        return;
+    }
+    let n: usize = args
+        .first()
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(1_000_000);
+    let from: usize = option(&args, "--from").unwrap_or(0);
+    let threads = option(&args, "--threads")
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let limit = option::<f64>(&args, "--seconds").map(Duration::from_secs_f64);
+    let profile = args.iter().any(|a| a == "--profile");
+    let shard_file: Option<String> = option(&args, "--shard");
+    std::panic::set_hook(Box::new(|_| {}));
+    let start = Instant::now();
+    let progress = |done: usize| {
+        let s = start.elapsed().as_secs_f64();
+        eprintln!("{done} cases in {s:.0} s ({:.1} cases/s)", done as f64 / s);
+    };
+    // Read before the run: edits made while it runs do not belong to it.
+    let code = code();
+    let run = run_cases(from..n, threads, limit, profile, &progress);
+    let shard = Shard::of(&run, threads, code);
+    if let Some(file) = shard_file {
+        std::fs::write(&file, shard.to_text()).expect("write the shard file");
+    }
+    let out = report(&shard, n, limit, 1);
     print!("{out}");
     if profile {
         let mut rows: Vec<_> = run.profile.into_iter().collect();
@@ -85,14 +178,6 @@ fn main() {
         }
     }
     if write {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/stability-suite.md");
-        let doc = std::fs::read_to_string(path).expect("docs/stability-suite.md");
-        let (open, close) = ("<!-- torture-table -->", "<!-- /torture-table -->");
-        let (Some(a), Some(b)) = (doc.find(open), doc.find(close)) else {
-            eprintln!("no {open} ... {close} markers in {path}");
-            return;
-        };
-        let updated = format!("{}{open}\n{out}{}", &doc[..a], &doc[b..]);
-        std::fs::write(path, updated).expect("write docs/stability-suite.md");
+        write_table(&out);
     }
 }

@@ -38,6 +38,8 @@ use volumetrics::{Aabb, Ray};
 
 #[path = "torture_support/runner.rs"]
 pub mod runner;
+#[path = "torture_support/shard.rs"]
+pub mod shard;
 
 /// Cases per run (about 11 s in a release build).
 const CASES: usize = 600;
@@ -622,4 +624,45 @@ fn the_tally_does_not_depend_on_the_number_of_threads() {
     assert_eq!(one.tally, three.tally);
     assert_eq!(one.tally.table(), three.tally.table());
     assert!(one.tally.rows.values().map(|r| r.cases).sum::<u64>() > 30);
+}
+
+/// The long run in shards: cases `0..32` and `32..72` (on different thread counts), each
+/// written as text and read back, merge into exactly the tally of one run over `0..72`,
+/// and a merge refuses shards that leave a gap or ran other code.
+#[test]
+fn shards_merge_into_the_tally_of_one_run() {
+    use shard::Shard;
+    let whole = runner::run_cases(0..72, 2, None, false, &|_| {});
+    let first = Shard::of(
+        &runner::run_cases(0..32, 1, None, false, &|_| {}),
+        1,
+        "c".into(),
+    );
+    let second = Shard::of(
+        &runner::run_cases(32..72, 2, None, false, &|_| {}),
+        2,
+        "c".into(),
+    );
+    let read = |s: &Shard| Shard::parse(&s.to_text()).expect("a shard reads back");
+    assert_eq!(read(&first).tally, first.tally);
+    let merged = Shard::merge(vec![read(&second), read(&first)]).unwrap();
+    assert_eq!(merged.cases, 0..72);
+    assert_eq!(merged.tally, whole.tally);
+    assert_eq!(merged.tally.table(), whole.tally.table());
+    assert!(
+        Shard::merge(vec![second.clone()]).is_err(),
+        "a gap before case 32"
+    );
+    let other = Shard {
+        code: "d".into(),
+        ..second
+    };
+    assert!(
+        Shard::merge(vec![first, other]).is_err(),
+        "shards of other code"
+    );
+    // Every t_max class the runner tallies reads back.
+    for t in [f32::NAN, -1.0, 0.0, 1e-4, 1.0, 1e5, f32::INFINITY] {
+        assert!(shard::CLASSES.contains(&runner::class(t)));
+    }
 }

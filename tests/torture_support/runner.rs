@@ -118,7 +118,8 @@ impl Tally {
         }
     }
 
-    fn merge(&mut self, other: Tally) {
+    /// Adds the outcomes of other cases.
+    pub fn merge(&mut self, other: Tally) {
         self.cases += other.cases;
         self.skipped += other.skipped;
         for (key, r) in other.rows {
@@ -259,7 +260,7 @@ pub fn run_cases(
 }
 
 /// Keeps the [`KEPT_SLOWEST`] slowest cases, slowest first.
-fn keep_slowest(slowest: &mut Vec<(f64, usize, &'static str)>) {
+pub fn keep_slowest(slowest: &mut Vec<(f64, usize, &'static str)>) {
     slowest.sort_by(|a, b| b.0.total_cmp(&a.0));
     slowest.truncate(KEPT_SLOWEST);
 }
