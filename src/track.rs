@@ -228,6 +228,16 @@ pub fn is_rare(segment: &MajorantSegment, first: bool) -> bool {
 
 /// The decisions of one tracker, made at piece starts and at tentative collisions.
 pub trait TrackVisitor {
+    /// How the walk reads the distance of the lane a batch stops at: chosen in registers
+    /// (`true`: a `match` on the lane) or read from the batch at the lane's index (`false`,
+    /// the default). Indexing at a variable lane keeps the whole batch in memory. A visitor
+    /// with much state of its own, inlined with the walk into its tracker, is faster with
+    /// the `match` (the chromatic walk: spectral tracking on the cloud under a global
+    /// majorant 196.8 -> 188.6 instructions per tentative collision), while the grey
+    /// trackers are not (ratio tracking 132.7 -> 134.4; callgrind, `walk_cost`): a choice
+    /// of code generation, with the same result either way.
+    const STOP_LANE_IN_REGISTERS: bool = false;
+
     /// Called before each piece; by default samples with the piece's majorant and skips
     /// pieces whose majorant is zero.
     #[inline]
@@ -673,5 +683,17 @@ where
     for k in 0..batch.lanes {
         crate::checks::check_majorant(batch.coefficients.lane(k).mu_t(), batch.segment);
     }
-    visitor.collide_batch(batch, rng).map(|k| batch.t[k])
+    // The stopping lane's distance: see `TrackVisitor::STOP_LANE_IN_REGISTERS`.
+    visitor.collide_batch(batch, rng).map(|k| {
+        if V::STOP_LANE_IN_REGISTERS {
+            match k {
+                0 => batch.t[0],
+                1 => batch.t[1],
+                2 => batch.t[2],
+                _ => batch.t[3],
+            }
+        } else {
+            batch.t[k]
+        }
+    })
 }

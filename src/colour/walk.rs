@@ -220,6 +220,9 @@ where
     M: ChromaticMedium<C> + ?Sized,
     V: ChromaticVisitor<C>,
 {
+    /// The batch stays in registers (see the trait's constant).
+    const STOP_LANE_IN_REGISTERS: bool = true;
+
     #[inline(always)]
     fn enter(&mut self, _segment: &MajorantSegment) -> SegmentAction {
         self.segment = self.current.get();
