@@ -14,8 +14,10 @@
 //!
 //! `--count` runs `ESTIMATES` (default 64) estimates per probe ray of one estimator
 //! (`delta`, `decomposition`, `weighted`, `regular`) on one scene (`cloud`, `contrast`) at
-//! coarseness `C` (`global`: the one-cell majorant grid; `Ck`: `C` keeping constant pieces
-//! apart, `Coarseness::keeping_constant`) in the function callgrind collects,
+//! coarseness `C` (`global`: the one-cell majorant grid; `default`: the bare grid, each tracker
+//! asking for its own pieces, the delta family walking its thinned global piece; `Ck`: `C`
+//! keeping constant pieces apart, `Coarseness::keeping_constant`) in the function callgrind
+//! collects,
 //! and prints the lookups and pieces per estimate: instructions per estimate, exact and
 //! machine independent, where the time of the sweep is noisy on a shared host.
 //!
@@ -86,13 +88,13 @@ fn sweep(name: &str, grid: Grid, settings: Settings) -> Report {
 
 /// The run callgrind collects.
 #[inline(never)]
-fn measured(estimator: &str, medium: &AtCoarseness<&Grid>, rays: &[Ray], n: usize) -> f32 {
+fn measured<M: Medium>(estimator: &str, medium: &M, rays: &[Ray], n: usize) -> f32 {
     run(estimator, medium, rays, n)
 }
 
 /// The same run on the counting wrapper, for the lookups and pieces.
 #[inline(never)]
-fn counted(estimator: &str, medium: &Counting<AtCoarseness<&Grid>>, rays: &[Ray], n: usize) -> f32 {
+fn counted<M: Medium>(estimator: &str, medium: &Counting<M>, rays: &[Ray], n: usize) -> f32 {
     run(estimator, medium, rays, n)
 }
 
@@ -135,23 +137,42 @@ fn count(args: &[String]) {
     };
     let estimator = arg(1).expect("ESTIMATOR");
     let (cells, coarseness) = match arg(2).expect("C") {
-        "global" => (1, Coarseness::FINEST),
-        c => (16, parse(c)),
+        "global" => (1, Some(Coarseness::FINEST)),
+        "default" => (16, None),
+        c => (16, Some(parse(c))),
     };
     let n: usize = arg(3).map_or(64, |n| n.parse().expect("ESTIMATES"));
     let grid = grid.with_majorant_resolution([cells; 3]).expect("valid");
     let rays = axis_rays(8);
-    let counting = Counting::new(AtCoarseness::new(&grid, coarseness));
-    std::hint::black_box(counted(estimator, &counting, &rays, n));
     let estimates = (rays.len() * n) as f64;
-    let medium = AtCoarseness::new(&grid, coarseness);
-    std::hint::black_box(measured(estimator, &medium, &rays, n));
-    println!(
-        "{estimator} at {coarseness:?} ({cells}^3 cells): {:.0} estimates, {:.3} lookups and {:.3} pieces per estimate",
-        estimates,
-        counting.lookups() as f64 / estimates,
-        counting.segments() as f64 / estimates
-    );
+    let report = |what: String, counting: &dyn Fn() -> (u64, u64)| {
+        let (lookups, pieces) = counting();
+        println!(
+            "{estimator} {what} ({cells}^3 cells): {estimates:.0} estimates, {:.3} lookups and {:.3} pieces per estimate",
+            lookups as f64 / estimates,
+            pieces as f64 / estimates
+        );
+    };
+    match coarseness {
+        Some(coarseness) => {
+            let counting = Counting::new(AtCoarseness::new(&grid, coarseness));
+            std::hint::black_box(counted(estimator, &counting, &rays, n));
+            let medium = AtCoarseness::new(&grid, coarseness);
+            std::hint::black_box(measured(estimator, &medium, &rays, n));
+            report(format!("at {coarseness:?}"), &|| {
+                (counting.lookups(), counting.segments())
+            });
+        }
+        None => {
+            // The bare grid: each tracker's own pieces (the delta family's thinned walk).
+            let counting = Counting::new(&grid);
+            std::hint::black_box(counted(estimator, &counting, &rays, n));
+            std::hint::black_box(measured(estimator, &grid, &rays, n));
+            report("at its default".into(), &|| {
+                (counting.lookups(), counting.segments())
+            });
+        }
+    }
 }
 
 fn main() {

@@ -666,23 +666,24 @@ fn rule(out: &mut String, table: &Report) {
          `Coarseness::COARSEST`: their variance falls (or their cost does not rise) as the \
          majorant loosens, and one global piece beat every finer choice per nanosecond here; \
          unbiased ray marching then marches the whole ray in one stratified sequence. Delta \
-         tracking and its samplers (decomposition, weighted delta) ask for \
-         `Coarseness::BALANCED` (at most one extra tentative collision per piece on average): \
-         their variance does not depend on the majorant (or barely), so their efficiency is \
-         their cost, lookups plus pieces, and a piece of the hierarchical walk costs about one \
-         tentative collision. `examples/coarseness.rs --count` measured it (callgrind, \
-         instructions per estimate, exact; delta tracking on the smooth cloud, 16^3 grid): \
-         global majorant 1491, `BALANCED` 1899 on this code (1548, 2414 flat and 1868 on the \
-         branch that chose it; and in a sweep \
-         before the walk's last changes: coarseness 0.25 1850, 0.5 1772, 1 1761, 2 and 4 1765, \
-         8 2247 with near-global lookups and several pieces, the root 1571; on the \
-         high-contrast grid global 3103, flat 2167, coarseness 1 2339). One coarseness for both \
-         scenes: the instructions are flat from 0.5 to 4 on the cloud, and 1 keeps the contrast \
-         grid's gain and delta tracking's gain per lookup (3.8x the global majorant's on the \
-         cloud). Timed, the choice is within this host's noise: one run with the delta family \
-         at `FINEST` measured delta, decomposition and weighted delta at 0.61x, 0.77x and 0.76x \
-         of the global majorant per ns on the cloud, where the run at `BALANCED` (before this \
-         table's) measured 0.77x, 1.06x and 0.99x. Regular tracking asks for \
+         tracking and its samplers (decomposition with the minorant control, weighted delta \
+         with proportional probabilities, `DeltaFlight`) walk the one global piece (the \
+         pyramid's root) and *thin* its tentative collisions by the cells' bounds: a \
+         collision whose `u mu_bar` is at or above its cell's majorant is null without a \
+         lookup (`Medium::point_majorant`, four cells on SIMD lanes). Their decisions are \
+         those of the global majorant, draw for draw (`tests/thinned_delta.rs` compares the \
+         estimates bit for bit), with the lookups of the flat cells (`Int mu_bar_cell dt`) and \
+         no cell steps or pieces: their variance does not depend on the majorant, so that is \
+         the cheapest walk (Lewis, Shedler 1979). Instructions per estimate \
+         (`examples/coarseness.rs --count`, callgrind, 16^3 grid; global majorant / the \
+         pyramid at `BALANCED`, their previous default / thinned): smooth cloud delta 1486 / \
+         1892 / 1573, decomposition 2309 / 2229 / 1499, weighted delta 2223 / 2013 / 1572; \
+         high contrast 2964 / 2507 / 2930, 4791 / 2954 / 2862, 4707 / 2727 / 2930 (more \
+         instructions than `BALANCED` there for delta tracking, fewer branches: faster per ns \
+         in the table). Lookups per estimate on the cloud: 10.7 global, 2.85 `BALANCED`, 0.92 \
+         thinned. Where the thinning does not apply (a nearest grid, whose lookups may read a \
+         neighbouring cell's voxel at a face; a flat majorant grid; another control) they \
+         walk the pieces at `Coarseness::BALANCED`. Regular tracking asks for \
          `Coarseness::COARSEST.keeping_constant()`: constant pieces are never merged into \
          varying ones (so they stay exact, with zero lookups), varying cells merge as far as \
          the pyramid goes (its residual ratio tracking, like ratio tracking, loses variance as \

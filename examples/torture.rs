@@ -9,7 +9,7 @@
 //! docs/stability-suite.md; with `--profile`, also prints lookups and time per estimator.
 //!
 //! The full run takes hours on two cores, so it runs in shards: `--from A` runs the cases
-//! `A..N`, `--shard FILE` saves the outcome (with the commit it ran), and `--merge FILE...`
+//! `A..N`, `--shard FILE` saves the outcome (with the code it ran: its sources' git trees), and `--merge FILE...`
 //! tiles shards into the table of one run over `0..N` (the same numbers: each case is seeded
 //! from its number), refusing shards of different code or with gaps.
 //!
@@ -33,7 +33,11 @@ fn option<T: std::str::FromStr>(args: &[String], flag: &str) -> Option<T> {
     args.get(i + 1)?.parse().ok()
 }
 
-/// The code this binary runs: `git rev-parse HEAD`, `+dirty` where sources differ from it.
+/// The sources a run depends on (everything but the docs).
+const SOURCES: [&str; 5] = ["src", "tests", "examples", "Cargo.toml", "Cargo.lock"];
+
+/// The code this binary runs: the git tree hashes of [`SOURCES`] at `HEAD` (so a commit that
+/// changes only the docs runs the same code), `+dirty` where the sources differ from them.
 fn code() -> String {
     let git = |args: &[&str]| {
         std::process::Command::new("git")
@@ -44,18 +48,22 @@ fn code() -> String {
             .filter(|o| o.status.success())
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
-    let head = git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    let dirty = git(&[
-        "status",
-        "--porcelain",
-        "--",
-        "src",
-        "tests",
-        "examples",
-        "Cargo.toml",
-    ])
-    .is_none_or(|s| !s.is_empty());
-    format!("{head}{}", if dirty { "+dirty" } else { "" })
+    let trees: Vec<String> = SOURCES.iter().map(|s| format!("HEAD:{s}")).collect();
+    let mut args = vec!["rev-parse"];
+    args.extend(trees.iter().map(String::as_str));
+    let hashes = git(&args).map_or_else(
+        || "unknown".to_string(),
+        |out| {
+            out.lines()
+                .map(|h| &h[..h.len().min(10)])
+                .collect::<Vec<_>>()
+                .join(".")
+        },
+    );
+    let mut status = vec!["status", "--porcelain", "--"];
+    status.extend(SOURCES);
+    let dirty = git(&status).is_none_or(|s| !s.is_empty());
+    format!("{hashes}{}", if dirty { "+dirty" } else { "" })
 }
 
 /// The report of a run or of merged shards: the header, the table, the slowest cases.
@@ -76,7 +84,7 @@ fn report(shard: &Shard, asked: usize, stopped: Option<Duration>, shards: usize)
         },
         suite::SEED,
         if shards > 1 {
-            format!("; {shards} shards of commit {}", shard.code)
+            format!("; {shards} shards of code {}", shard.code)
         } else {
             String::new()
         },

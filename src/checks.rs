@@ -21,6 +21,18 @@ pub(crate) fn check_majorant(mu_t: f32, segment: &MajorantSegment) {
     let _ = (mu_t, segment);
 }
 
+/// Counts a lookup above the point majorant it was tested against (with the `debug-checks`
+/// feature; nothing otherwise), among [`majorant_violations`].
+#[inline(always)]
+pub(crate) fn check_point_majorant(mu_t: f32, bound: f32) {
+    #[cfg(feature = "debug-checks")]
+    if mu_t > bound {
+        VIOLATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+    #[cfg(not(feature = "debug-checks"))]
+    let _ = (mu_t, bound);
+}
+
 /// How many lookups so far exceeded their piece's majorant (always `0` without the
 /// `debug-checks` feature).
 pub fn majorant_violations() -> u64 {

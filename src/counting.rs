@@ -150,6 +150,21 @@ impl<M> Counting<M, true> {
 }
 
 impl<M, const BATCHED: bool> Counting<M, BATCHED> {
+    /// A single-piece answer counted as a query of the iterator that yields the same piece.
+    #[inline]
+    fn count_single(
+        &self,
+        single: Option<Option<MajorantSegment>>,
+    ) -> Option<Option<MajorantSegment>> {
+        if let Some(piece) = single {
+            self.majorant_queries.fetch_add(1, Ordering::Relaxed);
+            if piece.is_some() {
+                self.segments.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        single
+    }
+
     fn wrap(inner: M) -> Self {
         Self {
             inner,
@@ -307,6 +322,51 @@ impl<M: Medium, const BATCHED: bool> Medium for Counting<M, BATCHED> {
             yielded: 0,
             total: &self.segments,
         }
+    }
+
+    /// One majorant query: counted, with its one piece, as [`Medium::majorants`] is (the
+    /// walk then takes the same path, and makes the same draws, as on the bare medium).
+    #[inline]
+    fn single_majorant(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Option<MajorantSegment>> {
+        self.count_single(self.inner.single_majorant(ray, t_min, t_max))
+    }
+
+    /// One majorant query at `coarseness`: counted as [`Counting::single_majorant`] is.
+    #[inline]
+    fn single_majorant_with(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        coarseness: Coarseness,
+    ) -> Option<Option<MajorantSegment>> {
+        let single = self
+            .inner
+            .single_majorant_with(ray, t_min, t_max, coarseness);
+        self.count_single(single)
+    }
+
+    /// Forwarded.
+    #[inline(always)]
+    fn has_point_majorants(&self) -> bool {
+        self.inner.has_point_majorants()
+    }
+
+    /// Forwarded, not counted (a cell's bound, not a lookup of the medium).
+    #[inline(always)]
+    fn point_majorant(&self, p: Vec3) -> f32 {
+        self.inner.point_majorant(p)
+    }
+
+    /// Forwarded, not counted.
+    #[inline(always)]
+    fn point_majorants_x4(&self, points: &Points4) -> glam::Vec4 {
+        self.inner.point_majorants_x4(points)
     }
 
     /// One majorant query at `coarseness`: counted as [`Medium::majorants`] is.

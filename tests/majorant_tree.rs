@@ -4,6 +4,7 @@
 //! against an independent quadrature of the trilinear field; zero majorant violations under
 //! the `debug-checks` feature.
 
+mod blocky_support;
 mod modern_transmittance_support;
 
 use glam::Vec3;
@@ -17,28 +18,12 @@ use volumetrics::transmittance::{
     DebiasedRayMarching, DeltaTracking, RatioTracking, ResidualRatioTracking, ShadowRayMarching,
     TransmittanceEstimator,
 };
-use volumetrics::{Aabb, Medium, Ray};
+use volumetrics::{Medium, Ray};
 
 /// A 24^3 grid in `[-1, 1]^3`: empty for `x < 0` (a vacuum half), a uniform block, and a
 /// hashed field elsewhere.
 fn grid(majorant_resolution: [usize; 3]) -> Grid {
-    let n = 24;
-    let voxels = (0..n * n * n)
-        .map(|i| {
-            let (x, y, z) = (i % n, (i / n) % n, i / (n * n));
-            if x < n / 2 {
-                0.0
-            } else if y < 8 && z < 8 {
-                1.5
-            } else {
-                let h = (i as u32).wrapping_mul(2_654_435_761).rotate_left(13) % 1000;
-                if h < 300 { 0.0 } else { h as f32 * 3e-3 }
-            }
-        })
-        .collect();
-    let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0)).unwrap();
-    Grid::new([n; 3], voxels, bounds, DensityScale::new(0.3, 0.9).unwrap())
-        .unwrap()
+    blocky_support::blocky(DensityScale::new(0.3, 0.9).unwrap())
         .with_majorant_resolution(majorant_resolution)
         .unwrap()
 }

@@ -94,13 +94,16 @@ fn grid_estimates_are_pinned() {
     // Issue 13: the default pieces depend on the tracker's coarseness. Ratio, residual ratio
     // and unbiased ray marching ask for one global piece, so their pins are the global
     // majorant's (below) bit for bit; next-flight and the power series keep the flat grid's
-    // pieces (and their pins); delta tracking and its free flights walk the pyramid's pieces
-    // at `Coarseness::BALANCED` (re-pinned when they moved there).
+    // pieces (and their pins); delta tracking and its free flights walk the global piece
+    // thinned by the cells' bounds (re-pinned when they moved there from the pyramid's
+    // pieces at `Coarseness::BALANCED`): each estimate is the global majorant's from the same
+    // generator state, but the thinned walk draws four at a time where the batched global
+    // walk draws eight, so the generator, and the sums, part after the first estimate.
     check(
         "smooth cloud 32^3",
         pinned(&cloud, &ray),
         &[
-            0x41800000, 0x4167a70f, 0x41675e87, 0x4158e183, 0x416d0748, 0x41695bd4, 0x41effd37,
+            0x41700000, 0x4167a70f, 0x41675e87, 0x4158e183, 0x416d0748, 0x41695bd4, 0x41d59ce6,
         ],
     );
 }

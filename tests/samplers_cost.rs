@@ -47,31 +47,48 @@ fn end(f: &FreeFlight, t_max: f32) -> f32 {
     }
 }
 
-/// `Int_0^y rate(segment) dt` over the pieces the walk saw (those of `[0, t_max]`: a medium
-/// may cut `[0, y]` into other pieces; at `Coarseness::BALANCED`, which delta tracking and
-/// decomposition tracking ask for).
+/// `Int_0^y rate(segment, mu_c) dt` over the pieces whose bounds the lookups follow: at
+/// `Coarseness::BALANCED`, which delta tracking and decomposition tracking walk, with `mu_c`
+/// the piece's minorant; on a medium with point majorants, whose coarsest piece they walk
+/// thinned by the cells' bounds (a lookup at rate `bound - mu_c`), the finest pieces (the
+/// cells) with `mu_c` the coarsest piece's minorant.
 fn compensator<M: Medium>(
     medium: &M,
     ray: &Ray,
     t_max: f32,
     y: f32,
-    rate: impl Fn(&MajorantSegment) -> f32,
+    rate: impl Fn(&MajorantSegment, f32) -> f32,
 ) -> f64 {
-    medium
-        .majorants_with(ray, 0.0, t_max, Coarseness::BALANCED)
+    let (pieces, control): (Vec<_>, Option<f32>) = if medium.has_point_majorants() {
+        let root = medium
+            .single_majorant_with(ray, 0.0, t_max, Coarseness::COARSEST)
+            .expect("the pyramid's root");
+        let pieces = medium
+            .majorants_with(ray, 0.0, t_max, Coarseness::FINEST)
+            .collect();
+        (pieces, Some(root.map_or(0.0, |r| r.minorant)))
+    } else {
+        let pieces = medium
+            .majorants_with(ray, 0.0, t_max, Coarseness::BALANCED)
+            .collect();
+        (pieces, None)
+    };
+    pieces
+        .iter()
         .map(|s| {
             let length = (s.t_max.min(y) - s.t_min).max(0.0) as f64;
             if length == 0.0 {
                 0.0
             } else {
-                rate(&s) as f64 * length
+                rate(s, control.unwrap_or(s.minorant)) as f64 * length
             }
         })
         .sum()
 }
 
-fn minorant_residual(s: &MajorantSegment) -> f32 {
-    s.residual_majorant(s.minorant)
+/// The residual majorant above the control.
+fn residual(s: &MajorantSegment, mu_c: f32) -> f32 {
+    s.residual_majorant(mu_c)
 }
 
 #[test]
@@ -123,7 +140,10 @@ fn expected_lookups_follow_the_compensator() {
         let mv: MeanVariance = delta
             .iter()
             .map(|(f, l)| {
-                *l as f64 - compensator(medium.inner(), &ray, t_max, end(f, t_max), |s| s.majorant)
+                *l as f64
+                    - compensator(medium.inner(), &ray, t_max, end(f, t_max), |s, _| {
+                        s.majorant
+                    })
             })
             .collect();
         assert_zero("delta - Int mu_bar", &mv);
@@ -135,14 +155,7 @@ fn expected_lookups_follow_the_compensator() {
         let mv: MeanVariance = free
             .iter()
             .map(|(f, l)| {
-                *l as f64
-                    - compensator(
-                        medium.inner(),
-                        &ray,
-                        t_max,
-                        end(f, t_max),
-                        minorant_residual,
-                    )
+                *l as f64 - compensator(medium.inner(), &ray, t_max, end(f, t_max), residual)
             })
             .collect();
         assert_zero("decomposition with albedo - Int mu_bar_r", &mv);
@@ -163,7 +176,10 @@ fn expected_lookups_follow_the_compensator() {
         let mv: MeanVariance = plain
             .iter()
             .map(|(f, l)| {
-                *l as f64 - compensator(medium.inner(), &ray, t_max, end(f, t_max), |s| s.majorant)
+                *l as f64
+                    - compensator(medium.inner(), &ray, t_max, end(f, t_max), |s, _| {
+                        s.majorant
+                    })
             })
             .collect();
         assert_zero("decomposition - Int mu_bar", &mv);

@@ -6,6 +6,7 @@ use crate::medium::{Coarseness, Coefficients, MajorantSegment, Medium};
 use crate::random::standard_exponential;
 use crate::track::{SegmentAction, Step, TentativeCollision, TrackVisitor, WalkEnd, walk_with};
 use crate::transmittance::Control;
+use crate::transmittance::thinned_delta::{ThinnedEnd, Thinning, thinned_walk};
 use rand::Rng;
 use std::fmt;
 
@@ -49,6 +50,12 @@ use std::fmt;
 /// factor `1` for the control's. A piece the medium declares constant is trusted: its
 /// residual is never sampled. A control below `0` is taken as `0`; the control is `0` outside
 /// the pieces.
+///
+/// On a medium with point majorants ([`Medium::has_point_majorants`]) and a control at most
+/// the coarsest piece's minorant (the default), the residual is tracked on the one coarsest
+/// piece and thinned by the cells' bounds before any lookup (as
+/// [`DeltaTracking`](crate::transmittance::DeltaTracking)): the same flights as under the
+/// one global bound, draw for draw, with the lookups of the fine cells.
 ///
 /// [`WeightedDeltaTracking`]: super::WeightedDeltaTracking
 ///
@@ -206,10 +213,34 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for DecompositionTracking {
         t_max: f32,
         rng: &mut R,
     ) -> FreeFlight {
+        let tau_c = standard_exponential(rng);
+        // On a medium with point majorants and a control at most the coarsest piece's
+        // minorant, the residual is delta-tracked on that one piece, thinned by the point
+        // majorants (the same decisions as under the one global bound).
+        let control = self.control;
+        let mut control_mu = 0.0;
+        let thinned = thinned_walk(medium, ray, t_max, rng, |root| {
+            let mu_c = control.on(root).max(0.0);
+            control_mu = mu_c;
+            let t_stop = if tau_c < root.optical_depth_of(mu_c) {
+                root.t_min + tau_c / mu_c
+            } else {
+                f32::INFINITY
+            };
+            Some(Thinning { mu_c, t_stop })
+        });
+        match thinned {
+            // No residual collision before the control's: the control's collision.
+            Some(ThinnedEnd::Stopped { t }) => {
+                return self.control_collision(medium, ray.at(t), t, control_mu, 1.0);
+            }
+            Some(end) => return end.flight(),
+            None => {}
+        }
         let mut state = Decomposition {
             control: self.control,
             mu_c: 0.0,
-            tau_c: standard_exponential(rng),
+            tau_c,
             control_collision: false,
             residual: WeightedWalk::new(EventProbabilities::Proportional),
         };
@@ -220,19 +251,34 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for DecompositionTracking {
                     && state.residual.hit.is_none()
                     && state.residual.weight != 0.0 =>
             {
-                let point = ray.at(t);
-                let coefficients = match self.control_albedo {
-                    Some(albedo) => Coefficients::new(1.0 - albedo, albedo).scaled(state.mu_c),
-                    None => medium.coefficients(point),
-                };
-                FreeFlight::Collision {
-                    t,
-                    point,
-                    coefficients,
-                    weight: state.residual.weight,
-                }
+                self.control_collision(medium, ray.at(t), t, state.mu_c, state.residual.weight)
             }
             end => state.residual.flight(end),
+        }
+    }
+}
+
+impl DecompositionTracking {
+    /// The collision of the control part at `t` (control `mu_c` there): its coefficients from
+    /// the control albedo where one is given, else looked up.
+    #[inline]
+    fn control_collision<M: Medium + ?Sized>(
+        &self,
+        medium: &M,
+        point: glam::Vec3,
+        t: f32,
+        mu_c: f32,
+        weight: f32,
+    ) -> FreeFlight {
+        let coefficients = match self.control_albedo {
+            Some(albedo) => Coefficients::new(1.0 - albedo, albedo).scaled(mu_c),
+            None => medium.coefficients(point),
+        };
+        FreeFlight::Collision {
+            t,
+            point,
+            coefficients,
+            weight,
         }
     }
 }

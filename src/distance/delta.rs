@@ -3,12 +3,14 @@ use crate::Ray;
 use crate::medium::{Coarseness, Medium};
 use crate::track::{WalkEnd, walk_with};
 use crate::transmittance::delta::RealCollision;
+use crate::transmittance::thinned_delta::thinned_delta;
 use rand::Rng;
 
 /// Delta (Woodcock) tracking as a free-flight sampler: tentative collisions with the majorant,
 /// each real with probability `mu_t / mu_bar`. The first real one has pdf exactly
 /// `mu_t(y) T(x, y)`, and escape has probability `T(x, z)`, so both weights are `1`, for any
-/// majorant that bounds `mu_t` (Woodcock et al. 1965).
+/// majorant that bounds `mu_t` (Woodcock et al. 1965). On media with point majorants it
+/// walks the coarsest piece thinned by them, as [`crate::transmittance::DeltaTracking`] does.
 ///
 /// ```
 /// use glam::Vec3;
@@ -36,6 +38,9 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for DeltaFlight {
         t_max: f32,
         rng: &mut R,
     ) -> FreeFlight {
+        if let Some(end) = thinned_delta(medium, ray, t_max, rng) {
+            return end.flight();
+        }
         let mut real = RealCollision::default();
         let end = walk_with(medium, ray, t_max, Coarseness::BALANCED, rng, &mut real);
         match (end, real.hit) {

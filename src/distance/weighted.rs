@@ -3,6 +3,7 @@ use super::{DistanceSampler, FreeFlight};
 use crate::Ray;
 use crate::medium::{Coarseness, Coefficients, Medium};
 use crate::track::{Step, TentativeCollision, TrackVisitor, WalkEnd, walk_with};
+use crate::transmittance::thinned_delta::thinned_delta;
 use glam::Vec3;
 use rand::Rng;
 use std::fmt;
@@ -38,9 +39,10 @@ use std::fmt;
 ///
 /// Where the majorant bounds (`0 <= mu_t <= mu_bar`) the default probabilities are delta
 /// tracking's, `P_c = mu_t / mu_bar`, every factor is exactly `1`, and the sampler makes the
-/// same draws and returns the same flights as [`DeltaFlight`](super::DeltaFlight). Where it
-/// does not, every event under the default rule has factor magnitude
-/// `(2 mu_t - mu_bar) / mu_bar > 1` and a null one flips the sign.
+/// same draws and returns the same flights as [`DeltaFlight`](super::DeltaFlight) (on a
+/// medium with point majorants it is `DeltaFlight`'s thinned walk). Where it does not, every
+/// event under the default rule has factor magnitude `(2 mu_t - mu_bar) / mu_bar > 1` and a
+/// null one flips the sign.
 ///
 /// Requirements and failure modes: the majorant must be positive wherever `mu_t > 0` (no
 /// tentative collision is ever drawn on a piece of zero majorant, so such a piece is taken as
@@ -188,6 +190,13 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for WeightedDeltaTracking {
         t_max: f32,
         rng: &mut R,
     ) -> FreeFlight {
+        // Proportional probabilities under a bounding majorant are delta tracking's (unit
+        // factors), so the thinned walk applies as it does to `DeltaFlight`.
+        if self.probabilities == EventProbabilities::Proportional {
+            if let Some(end) = thinned_delta(medium, ray, t_max, rng) {
+                return end.flight();
+            }
+        }
         let mut state = WeightedWalk::new(self.probabilities);
         let end = walk_with(medium, ray, t_max, Coarseness::BALANCED, rng, &mut state);
         state.flight(end)

@@ -49,7 +49,8 @@ macro_rules! forward_optical_depth {
 /// Inside `impl Medium` for a grid whose pieces are those of the
 /// [`MajorantGrid`](super::MajorantGrid) in field `$grid` ([`super::Grid`],
 /// [`super::SparseGrid`]): `majorants`, `single_majorant` and their `_with` forms (the
-/// pyramid's pieces at a coarseness), each the majorant grid's own query.
+/// pyramid's pieces at a coarseness), each the majorant grid's own query, and its point
+/// majorants.
 macro_rules! majorants_of_grid {
     ($grid:ident) => {
         #[inline(always)]
@@ -91,6 +92,24 @@ macro_rules! majorants_of_grid {
             coarseness: $crate::medium::Coarseness,
         ) -> Option<Option<$crate::medium::MajorantSegment>> {
             self.$grid.single_with(ray, t_min, t_max, coarseness)
+        }
+
+        /// Where the majorant grid has several cells and its pyramid.
+        #[inline(always)]
+        fn has_point_majorants(&self) -> bool {
+            self.$grid.has_point_majorants()
+        }
+
+        /// The bound of the majorant grid's cell holding `p`.
+        #[inline(always)]
+        fn point_majorant(&self, p: glam::Vec3) -> f32 {
+            self.$grid.point_majorant(p)
+        }
+
+        /// The bounds of the cells holding four points, on SIMD lanes.
+        #[inline(always)]
+        fn point_majorants_x4(&self, points: &$crate::medium::Points4) -> glam::Vec4 {
+            self.$grid.point_majorants_x4(points)
         }
     };
 }

@@ -1,12 +1,12 @@
 //! A coarse grid of extinction bounds over a [`Grid`], walked by a 3D DDA.
 
-use super::MajorantSegment;
 use super::grid::{FAST_AXIS_LIMIT, Grid, Interpolation, float_floor, float_int, voxel_count};
 use super::majorant_tree::{Coarseness, MajorantTree, TreeWalk};
 use super::voxel_blocks::{VoxelBlocks, cell_bounds};
 use super::voxel_faces::{FaceRule, Geometric, Snapped, VoxelFaces};
+use super::{MajorantSegment, Points4};
 use crate::{Aabb, Ray};
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec4};
 use std::fmt;
 
 /// The bounds of `mu_t` over one majorant cell: `minorant <= mu_t <= majorant` at every point
@@ -313,6 +313,7 @@ impl MajorantGrid {
 
     /// The cell containing `p` (faces belong to the upper cell, the box's upper faces to the
     /// last), `None` outside the box.
+    #[inline(always)]
     pub fn cell_index(&self, p: Vec3) -> Option<[usize; 3]> {
         if !self.bounds.contains(p) {
             return None;
@@ -321,6 +322,65 @@ impl MajorantGrid {
         Some(std::array::from_fn(|a| {
             (g[a].max(0.0) as usize).min(self.resolution[a] - 1)
         }))
+    }
+
+    /// Whether [`MajorantGrid::point_majorant`] is worth thinning against: several cells under
+    /// the pyramid (whose root is then the coarsest piece), trilinear interpolation (a nearest
+    /// grid's lookup may read a voxel of the neighbouring cell at a face).
+    /// (And at most `2^24` cells, so that [`MajorantGrid::point_majorants_x4`] forms the
+    /// linear index exactly in f32.)
+    #[inline(always)]
+    pub fn has_point_majorants(&self) -> bool {
+        (2..=1 << 24).contains(&self.cells.len()) && self.hierarchical && self.faces.is_none()
+    }
+
+    /// [`MajorantGrid::point_majorant`] at four points on SIMD lanes, lane for lane the same
+    /// cell (the same IEEE operations: `g = p s + o` per axis, the floor of `g` clamped to
+    /// `[0, m - 1]`, the linear index formed in f32, exact below `2^24` cells).
+    #[inline(always)]
+    pub fn point_majorants_x4(&self, p: &Points4) -> Vec4 {
+        let (s, o) = (self.to_cell_scale, self.to_cell_offset);
+        let [mx, my, mz] = self.resolution.map(|m| m as f32);
+        let cell = |c: Vec4, s: f32, o: f32, m: f32| {
+            (c * s + Vec4::splat(o))
+                .max(Vec4::ZERO)
+                .min(Vec4::splat(m - 1.0))
+                .floor()
+        };
+        let (x, y, z) = (
+            cell(p.x, s.x, o.x, mx),
+            cell(p.y, s.y, o.y, my),
+            cell(p.z, s.z, o.z, mz),
+        );
+        let linear = (x + Vec4::splat(mx) * (y + Vec4::splat(my) * z)).to_array();
+        let (lo, hi) = (self.bounds.min(), self.bounds.max());
+        let inside = p.x.cmpge(Vec4::splat(lo.x))
+            & p.x.cmple(Vec4::splat(hi.x))
+            & p.y.cmpge(Vec4::splat(lo.y))
+            & p.y.cmple(Vec4::splat(hi.y))
+            & p.z.cmpge(Vec4::splat(lo.z))
+            & p.z.cmple(Vec4::splat(hi.z));
+        let bound = |k: usize| self.cells[linear[k] as usize].majorant;
+        Vec4::select(
+            inside,
+            Vec4::new(bound(0), bound(1), bound(2), bound(3)),
+            Vec4::INFINITY,
+        )
+    }
+
+    /// The majorant of the cell holding `p` ([`MajorantGrid::cell_index`]), `f32::INFINITY`
+    /// outside the box. On a trilinear grid every cell's bound holds over the cell's box and
+    /// what rounding can move a lookup's index by (the footprint's margin), so it bounds
+    /// `mu_t(p)` for the cell `p` is put in.
+    #[inline(always)]
+    pub fn point_majorant(&self, p: Vec3) -> f32 {
+        match self.cell_index(p) {
+            Some([x, y, z]) => {
+                let [mx, my, _] = self.resolution;
+                self.cells[(z * my + y) * mx + x].majorant
+            }
+            None => f32::INFINITY,
+        }
     }
 
     /// The largest majorant of any cell: the one global majorant of the medium.

@@ -56,8 +56,10 @@ impl Coarseness {
     /// rise on either side (many pieces below, global-like lookups from `8`). Delta tracking
     /// and its samplers ([`crate::transmittance::DeltaTracking`],
     /// [`crate::distance::DeltaFlight`], [`crate::distance::DecompositionTracking`],
-    /// [`crate::distance::WeightedDeltaTracking`]) ask for it: their variance does not
-    /// depend on the majorant (or barely), so only the cost counts.
+    /// [`crate::distance::WeightedDeltaTracking`]) ask for it where they cannot thin the
+    /// global piece by point majorants ([`crate::Medium::has_point_majorants`], the cheaper
+    /// walk where it applies): their variance does not depend on the majorant (or barely),
+    /// so only the cost counts.
     pub const BALANCED: Coarseness = Coarseness::at(1.0);
 
     /// `extra >= 0` (not checked: for the constants).
@@ -299,8 +301,9 @@ fn mean_chord(side: Vec3) -> f32 {
 /// **What it costs** (measured, `docs/performance.md`): one step per node crossed and a few
 /// operations per level changed, so a piece costs about a flat DDA cell step plus the
 /// set-up; each tracker asks for the coarseness that pays for it: the root (ratio tracking
-/// and the ray marchers, where one global piece is what pays), [`Coarseness::BALANCED`]
-/// (delta tracking and its samplers), the root keeping constant pieces apart (regular
+/// and the ray marchers, where one global piece is what pays; delta tracking and its
+/// samplers too, thinned by the cells' bounds), [`Coarseness::BALANCED`] (delta tracking and
+/// its samplers where they cannot thin), the root keeping constant pieces apart (regular
 /// tracking, [`Coarseness::keeping_constant`]) or the flat grid (the estimators that gain
 /// from tight pieces).
 ///

@@ -106,7 +106,8 @@ pub trait Medium {
     /// piece along this ray (`pieces` is that piece, or `None` for none): the walk then skips
     /// the iterator (a grid under one global majorant). It must agree with `majorants`
     /// exactly; `None`, the default, is always correct, and is what a wrapper that changes
-    /// the majorants (or counts them) must return.
+    /// the majorants must return (one that counts them counts the answer as one query and
+    /// its piece, as [`crate::counting::Counting`] does).
     #[inline]
     fn single_majorant(
         &self,
@@ -146,6 +147,32 @@ pub trait Medium {
     ) -> Option<Option<MajorantSegment>> {
         let _ = coarseness;
         self.single_majorant(ray, t_min, t_max)
+    }
+
+    /// Whether [`Medium::point_majorant`] bounds `mu_t` more tightly than the coarsest piece
+    /// anywhere (a majorant grid of several cells): then delta tracking walks the one coarsest
+    /// piece and thins its tentative collisions by the point majorant before looking up
+    /// ([`crate::transmittance::DeltaTracking`]). `false`, the default, is always correct.
+    #[inline(always)]
+    fn has_point_majorants(&self) -> bool {
+        false
+    }
+
+    /// A bound on `mu_t` at `p`: the majorant of the finest piece the medium keeps there (a
+    /// majorant grid's cell), at least `mu_t(p)` wherever [`Medium::coefficients`] is looked
+    /// up. `f32::INFINITY`, the default, is always correct.
+    #[inline]
+    fn point_majorant(&self, p: Vec3) -> f32 {
+        let _ = p;
+        f32::INFINITY
+    }
+
+    /// [`Medium::point_majorant`] at four points, lane `k` at `points.point(k)`.
+    #[inline]
+    fn point_majorants_x4(&self, points: &Points4) -> glam::Vec4 {
+        glam::Vec4::from_array(std::array::from_fn(|k| {
+            self.point_majorant(points.point(k))
+        }))
     }
 }
 
@@ -223,6 +250,21 @@ impl<M: Medium + ?Sized> Medium for &M {
         coarseness: Coarseness,
     ) -> Option<Option<MajorantSegment>> {
         (**self).single_majorant_with(ray, t_min, t_max, coarseness)
+    }
+
+    #[inline(always)]
+    fn has_point_majorants(&self) -> bool {
+        (**self).has_point_majorants()
+    }
+
+    #[inline(always)]
+    fn point_majorant(&self, p: Vec3) -> f32 {
+        (**self).point_majorant(p)
+    }
+
+    #[inline(always)]
+    fn point_majorants_x4(&self, points: &Points4) -> glam::Vec4 {
+        (**self).point_majorants_x4(points)
     }
 }
 

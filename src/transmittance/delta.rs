@@ -2,6 +2,7 @@ use super::TransmittanceEstimator;
 use crate::Ray;
 use crate::medium::{Coarseness, Coefficients, Medium};
 use crate::track::{CollisionBatch, Step, TentativeCollision, TrackVisitor, WalkEnd, walk_with};
+use crate::transmittance::thinned_delta::{ThinnedEnd, thinned_delta};
 use glam::{Vec3, Vec4};
 use rand::Rng;
 
@@ -10,6 +11,14 @@ use rand::Rng;
 /// probability `mu_t / mu_bar`; the estimate is `1` if the walk escapes past `t_max`, else
 /// `0`. Unbiased when the majorant bounds `mu_t`; a majorant below `mu_t` clamps the
 /// acceptance at `1` and biases `T` upward.
+///
+/// Its variance, `T (1 - T)`, does not depend on the majorant, so its efficiency is its
+/// cost. On a medium with point majorants (a grid's majorant grid with its pyramid,
+/// [`Medium::has_point_majorants`]) it walks the one coarsest piece and skips the lookup of
+/// every tentative collision whose `u mu_bar` is at or above the cell's bound (null whatever
+/// `mu_t` is): the decisions of delta tracking under the global bound, with the lookups of
+/// the fine cells and none of their steps (Lewis, Shedler 1979 thinning; `docs/efficiency.md`).
+/// Elsewhere it walks the pieces at [`Coarseness::BALANCED`].
 ///
 /// ```
 /// use glam::Vec3;
@@ -72,6 +81,11 @@ impl<M: Medium + ?Sized> TransmittanceEstimator<M> for DeltaTracking {
         t_max: f32,
         rng: &mut R,
     ) -> f32 {
+        match thinned_delta(medium, ray, t_max, rng) {
+            Some(ThinnedEnd::Collided { .. }) => return 0.0,
+            Some(_) => return 1.0,
+            None => {}
+        }
         match walk_with(
             medium,
             ray,

@@ -47,6 +47,7 @@ mod regular;
 mod residual_ratio;
 mod roulette;
 mod shadow_ray_marching;
+pub(crate) mod thinned_delta;
 mod track_length;
 mod unbiased_ray_marching;
 

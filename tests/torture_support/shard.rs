@@ -2,8 +2,8 @@
 //! cores) split into shards of consecutive cases that run at different times and merge
 //! into the table one run would have written. Each case is seeded from its number alone
 //! (`runner::case_rng`), so the merged tally is exactly the single run's; a merge refuses
-//! shards of another seed, of other code (the `code` line: the commit and whether the tree
-//! was clean) or that do not tile `0..N`.
+//! shards of another seed, of other code (the `code` line: the sources' git trees and
+//! whether they were clean) or that do not tile `0..N`.
 
 use super::runner::{Row, Run, Tally, keep_slowest};
 use super::{KINDS, SEED};
@@ -37,7 +37,8 @@ pub struct Shard {
     pub seconds: f64,
     /// Threads the shard ran on.
     pub threads: usize,
-    /// The code it ran: `git rev-parse HEAD`, with `+dirty` where the tree had changes.
+    /// The code it ran: the git trees of its sources at `HEAD` (`examples/torture.rs`), with
+    /// `+dirty` where they had changes.
     pub code: String,
 }
 
