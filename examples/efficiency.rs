@@ -690,8 +690,12 @@ fn rule(out: &mut String, table: &Report) {
          the bound loosens). On the smooth cloud no 16^3 cell is constant, so it walks the \
          global piece; the high-contrast grid has constant cells, which it keeps apart (about \
          4 pieces and 8.5 lookups per estimate, against 32 on the global piece), at more \
-         variance and time than the global piece: its line misses the rule there (0.73x and \
-         0.85x per ns in two runs of this session, the flat cells 0.67x). Next-flight, power-series CMF, next-flight power series, \
+         variance and time than the global piece: its line misses the rule there in most runs \
+         (0.79x, 0.63x, 0.67x and 0.84x per ns in four runs of the seventh session's code; \
+         the flat cells 0.54x and 0.79x in two of them). The per-ns ratios move by about 20% \
+         between runs of the same code on this host (decomposition on the high-contrast grid \
+         1.04x, 0.77x, \
+         0.82x, 1.13x in the same four runs), so a line near 0.8 is decided by the run. Next-flight, power-series CMF, next-flight power series, \
          unidirectional and bidirectional keep the flat grid's pieces (`FINEST`): they gain \
          from tight pieces.\n",
     );
