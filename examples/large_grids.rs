@@ -11,7 +11,8 @@
 //! `--efficiency` measures instead, on the `256^3` plume and the sparse `512^3` cumulus
 //! under their default majorant structure (`16^3` cells and their pyramid), the variance
 //! and the cost of one estimate of ratio tracking at several [`Coarseness`] values (its
-//! default is the coarsest, one global piece) and of delta tracking (the finest), and
+//! default is the coarsest, one global piece) and of delta tracking (its default, the global
+//! piece thinned by the cells' bounds, and the pyramid's pieces at `BALANCED`), and
 //! prints efficiency `1 / (variance x ns)`: whether the pieces each tracker asks for by
 //! default suit production-size clouds too, not just the `64^3` scenes of
 //! `docs/efficiency.md`.
@@ -27,7 +28,7 @@ use glam::Vec3;
 use std::hint::black_box;
 use std::time::Instant;
 use volumetrics::counting::Counting;
-use volumetrics::medium::{Coarseness, Grid, SparseGrid};
+use volumetrics::medium::{AtCoarseness, Coarseness, Grid, SparseGrid};
 use volumetrics::random::uniform;
 use volumetrics::scenes::{cumulus_sparse, smoke_plume, smooth_cloud};
 use volumetrics::stats::MeanVariance;
@@ -326,13 +327,15 @@ fn main() {
 }
 
 /// The trackers `--efficiency` compares: ratio tracking at four coarseness values, and
-/// delta tracking.
-const EFFICIENCY_TRACKERS: [(&str, f32); 5] = [
+/// delta tracking, by default (the global piece thinned by the cells' bounds) and over the
+/// pyramid's pieces at `Coarseness::BALANCED` (its walk where it cannot thin).
+const EFFICIENCY_TRACKERS: [(&str, f32); 6] = [
     ("ratio, coarsest (default)", f32::INFINITY),
     ("ratio, coarseness 64", 64.0),
     ("ratio, coarseness 8", 8.0),
     ("ratio, finest (flat cells)", 0.0),
-    ("delta (finest, default)", -1.0),
+    ("delta (thinned global piece, default)", -1.0),
+    ("delta, pieces at BALANCED", -2.0),
 ];
 
 /// `per_ray` estimates on each of `rays` of the tracker `which` (an index into
@@ -359,8 +362,12 @@ fn variance_of<M: Medium>(which: usize, m: &M, rays: &[Ray], per_ray: usize) -> 
         (variance / rays.len() as f64, sum)
     }
     let c = EFFICIENCY_TRACKERS[which].1;
-    if c < 0.0 {
+    if c == -1.0 {
         return run(&DeltaTracking, m, rays, per_ray);
+    }
+    if c < 0.0 {
+        let pieces = AtCoarseness::new(m, Coarseness::BALANCED);
+        return run(&DeltaTracking, &pieces, rays, per_ray);
     }
     let coarseness = Coarseness::new(c).expect("valid coarseness");
     run(
