@@ -309,14 +309,12 @@ impl<C: Channels> ChromaticVisitor<C> for SpectralVisitor<C> {
                 let pr = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_t[k]).abs_channels()));
                 let pn = C::sums_of_four(&std::array::from_fn(|k| (h[k] * mu_n[k]).abs_channels()));
                 let (first, nulls) = self.null_lanes(b, pr, pn);
-                // Chosen in registers (an index into `w` would store all five).
-                self.weight = match nulls {
-                    0 => w[0],
-                    1 => w[1],
-                    2 => w[2],
-                    3 => w[3],
-                    _ => w[4],
-                };
+                // Indexed (the five weights stored, one loaded back): a `match` on the count
+                // of null lanes, a random number, mispredicts (seventh session, interleaved:
+                // 1.69x to 1.76x grey delta's time per collision with the index, 1.82x to
+                // 1.88x with the `match` in six runs of seven, and 1.1 fewer instructions per
+                // collision).
+                self.weight = w[nulls.min(4)];
                 self.stop_lane(b, first, pr, pn)
             }
         }
