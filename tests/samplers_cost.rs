@@ -6,7 +6,8 @@
 //! - the expected lookups follow the compensator of the tentative-collision process:
 //!   `E[lookups] = E[Int_0^y rate dt]` (`y` the flight's end), delta tracking with the
 //!   majorant, decomposition with the residual majorant plus the control's collisions, so with
-//!   the minorant control both cost the same, `E[Int_0^y mu_bar dt]`;
+//!   the minorant control both cost the same, `E[Int_0^y mu_bar dt]` (on a grid with point
+//!   majorants, whose global piece both thin by the cells' bounds, `mu_bar` is the cell's);
 //! - a report (run with `--nocapture`) of lookups per flight and of the MSE of the escape
 //!   estimate of `T(t_max)` at equal lookups, decomposition against delta tracking.
 
