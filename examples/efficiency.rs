@@ -94,11 +94,15 @@ struct Config {
     lattice: usize,
 }
 
+/// One thread: the rule's ratios compare two media's nanoseconds, and two threads on this
+/// shared 2-core host made identical work on two media read 0.69x to 1.23x in two runs (a
+/// worker's core slowed by another tenant takes some media's batches more than others'),
+/// where one thread, the media's batches interleaved, read 0.96x to 1.19x.
 const STANDARD: Config = Config {
     estimates: 256,
     curve_estimates: 8,
     samples: &[1, 2, 4, 8, 16, 32, 64],
-    threads: 0,
+    threads: 1,
     lattice: 8,
 };
 const QUICK: Config = Config {
@@ -677,25 +681,27 @@ fn rule(out: &mut String, table: &Report) {
          the cheapest walk (Lewis, Shedler 1979). Instructions per estimate \
          (`examples/coarseness.rs --count`, callgrind, 16^3 grid; global majorant / the \
          pyramid at `BALANCED`, their previous default / thinned): smooth cloud delta 1486 / \
-         1892 / 1573, decomposition 2309 / 2229 / 1499, weighted delta 2223 / 2013 / 1572; \
-         high contrast 2964 / 2507 / 2930, 4791 / 2954 / 2862, 4707 / 2727 / 2930 (more \
-         instructions than `BALANCED` there for delta tracking, fewer branches: faster per ns \
-         in the table). Lookups per estimate on the cloud: 10.7 global, 2.85 `BALANCED`, 0.92 \
-         thinned. Where the thinning does not apply (a nearest grid, whose lookups may read a \
-         neighbouring cell's voxel at a face; a flat majorant grid; another control) they \
-         walk the pieces at `Coarseness::BALANCED`. Regular tracking asks for \
-         `Coarseness::COARSEST.keeping_constant()`: constant pieces are never merged into \
-         varying ones (so they stay exact, with zero lookups), varying cells merge as far as \
-         the pyramid goes (its residual ratio tracking, like ratio tracking, loses variance as \
-         the bound loosens). On the smooth cloud no 16^3 cell is constant, so it walks the \
-         global piece; the high-contrast grid has constant cells, which it keeps apart (about \
-         4 pieces and 8.5 lookups per estimate, against 32 on the global piece), at more \
-         variance and time than the global piece: its line misses the rule there in most runs \
-         (0.79x, 0.63x, 0.67x and 0.84x per ns in four runs of the seventh session's code; \
-         the flat cells 0.54x and 0.79x in two of them). The per-ns ratios move by about 20% \
-         between runs of the same code on this host (decomposition on the high-contrast grid \
-         1.04x, 0.77x, \
-         0.82x, 1.13x in the same four runs), so a line near 0.8 is decided by the run. Next-flight, power-series CMF, next-flight power series, \
+         1892 / 1448, decomposition 2309 / 2229 / 1410, weighted delta 2223 / 2013 / 1448; \
+         high contrast 2964 / 2507 / 2700, 4791 / 2954 / 2678, 4707 / 2727 / 2700 (more \
+         instructions than `BALANCED` there for delta tracking, fewer branches). Lookups per \
+         estimate on the cloud: 10.7 global, 2.85 `BALANCED`, 0.92 thinned. Where the \
+         thinning does not apply (a nearest grid, whose lookups may read a neighbouring \
+         cell's voxel at a face; a flat majorant grid; another control) they walk the pieces \
+         at `Coarseness::BALANCED`. Regular tracking walks the root piece on these grids \
+         (trilinear, with point majorants): it is then residual ratio tracking with the \
+         root's minorant as control, the global majorant's work. Keeping the high-contrast \
+         grid's constant cells apart (`Coarseness::COARSEST.keeping_constant()`, what it asks \
+         for on media without point majorants, where constant pieces are the structure: \
+         nearest grids, slab stacks) made 8.5 lookups and 4 pieces per estimate against 32 \
+         and 1, 8% fewer instructions but 21% more time (the pyramid's descents to every \
+         border of a constant cell, data-dependent branches) and 17% more variance: 0.70x \
+         and 0.71x per ns against the root piece on the same medium in two runs. Times come \
+         from one thread, the media's batches interleaved (`Experiment` runs batch `b` of \
+         every medium before batch `b + 1` of any), so that the ratios compare the same \
+         stretch of the run: the global's-work lines (the same work on two media) read \
+         0.98x to 1.16x in two earlier runs of this session's code, against 0.69x to 1.23x \
+         with two threads, and every line met the rule in both (the lowest: decomposition, \
+         0.90x on the cloud and 0.91x on the contrast grid). Next-flight, power-series CMF, next-flight power series, \
          unidirectional and bidirectional keep the flat grid's pieces (`FINEST`): they gain \
          from tight pieces.\n",
     );
@@ -706,7 +712,7 @@ fn markdown(table: &Report, sweep: &Sweep, config: Config, threads: usize, secon
     let _ = write!(
         out,
         "# Efficiency: speed against accuracy\n\n\
-         Generated by `cargo run --release --example efficiency` ({threads} threads, {seconds:.0} s; \
+         Generated by `cargo run --release --example efficiency` ({threads} thread{}, {seconds:.0} s; \
          {} estimates per probe for the tables, {} per point of each curve, samples per estimate {:?}). \
          Re-run it to refresh every number and chart on this page.\n\n\
          Each medium is probed along {} axis-aligned rays through the unit box (a {} x {} lattice of cell \
@@ -716,6 +722,7 @@ fn markdown(table: &Report, sweep: &Sweep, config: Config, threads: usize, secon
          the mean lookups (exact, counted with `Counting`) or nanoseconds (wall clock on each worker thread, the \
          median over interleaved batches of 64, so a batch the scheduler stretched does not count) per estimate; efficiency = 1 / (variance x cost), higher is better, `inf` for zero variance. The \
          experiment runner is `volumetrics::experiment`.\n\n",
+        if threads == 1 { "" } else { "s" },
         config.estimates,
         config.curve_estimates,
         config.samples,

@@ -59,8 +59,8 @@ struct MediumEntry<'a, M: ?Sized> {
 ///
 /// For every medium, the estimates are cut into batches of [`Settings::batch_size`]; each
 /// batch runs every (probe, estimator) pair, estimators in an order rotated batch by batch,
-/// so slow drifts of a noisy machine (frequency, other processes) hit all estimators alike
-/// and their ratios stay stable. Each batch runs twice with the same seed: on the bare medium
+/// and the media take turns batch by batch, so slow drifts of a noisy machine (frequency,
+/// other processes) hit all estimators and all media alike and their ratios stay stable. Each batch runs twice with the same seed: on the bare medium
 /// under a timer and on a [`Counting`] view for the lookups; the two runs make the same
 /// estimates (checked in debug builds), except on media whose walk batches
 /// ([`Medium::VECTORISED_LOOKUP`](crate::Medium::VECTORISED_LOOKUP)), where they are two
@@ -196,8 +196,8 @@ impl<'a, M: Sync + ?Sized> Experiment<'a, M> {
     pub fn run(&self) -> Report {
         let overhead = timer_overhead_ns();
         let mut rows = Vec::new();
-        for medium in &self.media {
-            let tallies = self.run_medium(medium, overhead);
+        let tallies = self.run_media(overhead);
+        for (medium, tallies) in self.media.iter().zip(&tallies) {
             for (e, entry) in self.estimators.iter().enumerate() {
                 let probes: Vec<Summary> = medium
                     .probes
@@ -223,28 +223,43 @@ impl<'a, M: Sync + ?Sized> Experiment<'a, M> {
         self.settings.samples_per_estimate.max(1)
     }
 
-    /// Tallies of one medium, indexed `probe * estimators + estimator`.
-    fn run_medium(&self, medium: &MediumEntry<'a, M>, overhead: f64) -> Vec<Tally> {
+    /// Tallies of every medium (each indexed `probe * estimators + estimator`). The batches
+    /// of all media are interleaved, batch `b` of every medium before batch `b + 1` of any:
+    /// a medium's time is then taken over the same stretch of the run as the others', so
+    /// that the ratio of two media's nanoseconds (one global majorant against a majorant
+    /// grid, for the same estimator) is not the host's drift between two separate runs.
+    fn run_media(&self, overhead: f64) -> Vec<Vec<Tally>> {
         let batch_size = self.settings.batch_size.max(1);
         let batches = self.settings.estimates.div_ceil(batch_size);
+        let media = self.media.len();
+        let jobs = batches * media;
         let next = AtomicUsize::new(0);
-        let done: Mutex<Vec<(usize, Vec<Tally>)>> = Mutex::new(Vec::with_capacity(batches));
+        let done: Mutex<Vec<(usize, Vec<Tally>)>> = Mutex::new(Vec::with_capacity(jobs));
         let work = || {
-            let counting = Counting::new(medium.medium);
+            let counting: Vec<Counting<&'a M>> =
+                self.media.iter().map(|m| Counting::new(m.medium)).collect();
             let mut buffers = (Vec::new(), Vec::new());
             loop {
-                let b = next.fetch_add(1, Ordering::Relaxed);
-                if b >= batches {
+                let job = next.fetch_add(1, Ordering::Relaxed);
+                if job >= jobs {
                     break;
                 }
+                let (b, m) = (job / media, job % media);
                 let size = batch_size.min(self.settings.estimates - b * batch_size);
-                let tallies = self.run_batch(medium, &counting, b, size, overhead, &mut buffers);
+                let tallies = self.run_batch(
+                    &self.media[m],
+                    &counting[m],
+                    b,
+                    size,
+                    overhead,
+                    &mut buffers,
+                );
                 done.lock()
                     .unwrap_or_else(|poison| poison.into_inner())
-                    .push((b, tallies));
+                    .push((job, tallies));
             }
         };
-        let threads = self.settings.threads.clamp(1, batches.max(1));
+        let threads = self.settings.threads.clamp(1, jobs.max(1));
         if threads == 1 {
             work();
         } else {
@@ -257,10 +272,16 @@ impl<'a, M: Sync + ?Sized> Experiment<'a, M> {
         let mut done = done
             .into_inner()
             .unwrap_or_else(|poison| poison.into_inner());
-        done.sort_by_key(|(b, _)| *b);
-        let mut total = vec![Tally::default(); medium.probes.len() * self.estimators.len()];
-        for (_, tallies) in &done {
-            for (t, part) in total.iter_mut().zip(tallies) {
+        // Batch results merge in batch order within each medium: any thread count gives the
+        // same statistics.
+        done.sort_by_key(|(job, _)| *job);
+        let mut total: Vec<Vec<Tally>> = self
+            .media
+            .iter()
+            .map(|m| vec![Tally::default(); m.probes.len() * self.estimators.len()])
+            .collect();
+        for (job, tallies) in &done {
+            for (t, part) in total[job % media].iter_mut().zip(tallies) {
                 t.merge(part);
             }
         }

@@ -340,19 +340,28 @@ impl MajorantGrid {
     #[inline(always)]
     pub fn point_majorants_x4(&self, p: &Points4) -> Vec4 {
         let (s, o) = (self.to_cell_scale, self.to_cell_offset);
-        let [mx, my, mz] = self.resolution.map(|m| m as f32);
-        let cell = |c: Vec4, s: f32, o: f32, m: f32| {
+        let last = self.last_cell;
+        let cell = |c: Vec4, s: f32, o: f32, last: f32| {
             (c * s + Vec4::splat(o))
                 .max(Vec4::ZERO)
-                .min(Vec4::splat(m - 1.0))
+                .min(Vec4::splat(last))
                 .floor()
         };
         let (x, y, z) = (
-            cell(p.x, s.x, o.x, mx),
-            cell(p.y, s.y, o.y, my),
-            cell(p.z, s.z, o.z, mz),
+            cell(p.x, s.x, o.x, last.x),
+            cell(p.y, s.y, o.y, last.y),
+            cell(p.z, s.z, o.z, last.z),
         );
-        let linear = (x + Vec4::splat(mx) * (y + Vec4::splat(my) * z)).to_array();
+        let (mx, my) = (last.x + 1.0, last.y + 1.0);
+        // The cell counts read from `last_cell` (not converted per call) and the index cast
+        // to `i32` (a whole number below `2^24`), not `usize`, whose cast from f32 is a longer
+        // saturating sequence per lane: delta tracking's thinned walk went from 1573 to 1448
+        // instructions per estimate on the smooth cloud, 2930 to 2700 on the high-contrast
+        // grid (callgrind, `coarseness --count`; the SSE2 truncation of all four lanes at once
+        // would save another 4%, not worth `unsafe` untimed).
+        let linear = (x + Vec4::splat(mx) * (y + Vec4::splat(my) * z))
+            .to_array()
+            .map(|i| i as i32);
         let (lo, hi) = (self.bounds.min(), self.bounds.max());
         let inside = p.x.cmpge(Vec4::splat(lo.x))
             & p.x.cmple(Vec4::splat(hi.x))
@@ -832,6 +841,58 @@ mod tests {
                 compared > 1000,
                 "{resolution:?}: only {compared} rays meet the box"
             );
+        }
+    }
+
+    /// The point majorants on SIMD lanes are the scalar ones, lane for lane, at points inside
+    /// the box, on its faces and cell faces (where the floor decides the cell) and outside it,
+    /// on resolutions with odd and one-cell axes.
+    #[test]
+    fn point_majorants_on_lanes_are_the_scalar_ones() {
+        let mut rng = rand_pcg::Pcg64Mcg::new(11);
+        let bounds = Aabb::new(Vec3::new(-1.0, 0.25, 2.0), Vec3::new(3.0, 1.0, 2.5)).unwrap();
+        let voxels: Vec<f32> = (0..9 * 7 * 5).map(|k| ((k * 7919) % 13) as f32).collect();
+        let grid = Grid::new(
+            [9, 7, 5],
+            voxels,
+            bounds,
+            DensityScale::new(0.5, 1.0).unwrap(),
+        )
+        .unwrap();
+        let mut u = || uniform(&mut rng);
+        for resolution in [[3, 5, 2], [9, 7, 5], [1, 7, 1], [4, 1, 3]] {
+            let majorants = MajorantGrid::new(&grid, resolution).unwrap();
+            let m = Vec3::new(
+                resolution[0] as f32,
+                resolution[1] as f32,
+                resolution[2] as f32,
+            );
+            for i in 0..2000 {
+                let mut point = |k: usize| {
+                    let mut g = Vec3::new(u(), u(), u()) * 1.4 - 0.2;
+                    // Snap a coordinate onto a cell face (the box's faces among them).
+                    if (i + k) % 3 == 0 {
+                        let a = (i / 3 + k) % 3;
+                        g[a] = (g[a] * m[a]).round() / m[a];
+                    }
+                    bounds.min() + g * bounds.extent()
+                };
+                let ps = [point(0), point(1), point(2), point(3)];
+                let lanes = Points4 {
+                    x: Vec4::from_array(ps.map(|p| p.x)),
+                    y: Vec4::from_array(ps.map(|p| p.y)),
+                    z: Vec4::from_array(ps.map(|p| p.z)),
+                };
+                let on_lanes = majorants.point_majorants_x4(&lanes).to_array();
+                for k in 0..4 {
+                    assert_eq!(
+                        on_lanes[k].to_bits(),
+                        majorants.point_majorant(ps[k]).to_bits(),
+                        "{resolution:?} at {:?}",
+                        ps[k]
+                    );
+                }
+            }
         }
     }
 

@@ -74,8 +74,8 @@ impl Coarseness {
     /// whose bounds are one value, vacuum included) is never merged into a varying one: a
     /// node holding a constant cell is taken only where all its cells have one bound. What
     /// regular tracking asks for ([`crate::transmittance::RegularTracking`], at
-    /// [`Coarseness::COARSEST`]): its constant pieces stay exact (zero lookups), its
-    /// varying ones merge as far as the pyramid goes.
+    /// [`Coarseness::COARSEST`]) on media without point majorants: its constant pieces stay
+    /// exact (zero lookups), its varying ones merge as far as the pyramid goes.
     ///
     /// ```
     /// use volumetrics::medium::Coarseness;
@@ -304,8 +304,8 @@ fn mean_chord(side: Vec3) -> f32 {
 /// and the ray marchers, where one global piece is what pays; delta tracking and its
 /// samplers too, thinned by the cells' bounds), [`Coarseness::BALANCED`] (delta tracking and
 /// its samplers where they cannot thin), the root keeping constant pieces apart (regular
-/// tracking, [`Coarseness::keeping_constant`]) or the flat grid (the estimators that gain
-/// from tight pieces).
+/// tracking, [`Coarseness::keeping_constant`], where the medium has no point majorants) or
+/// the flat grid (the estimators that gain from tight pieces).
 ///
 /// ```
 /// use glam::Vec3;

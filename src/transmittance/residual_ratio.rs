@@ -106,8 +106,8 @@ impl ResidualRatioTracking {
     /// The same estimator asking for majorant pieces at `coarseness`
     /// ([`Medium::majorants_with`]) instead of [`ResidualRatioTracking::default_coarseness`];
     /// [`Coarseness::FINEST`], or any coarseness [`Coarseness::keeping_constant`], keeps
-    /// every constant piece of a medium exact (what [`super::RegularTracking`] needs: it asks
-    /// for [`Coarseness::COARSEST`] keeping constant pieces apart).
+    /// every constant piece of a medium exact (what [`super::RegularTracking`] asks for on
+    /// media without point majorants: [`Coarseness::COARSEST`] keeping constant pieces apart).
     pub fn with_coarseness(self, coarseness: Coarseness) -> Self {
         Self { coarseness, ..self }
     }
