@@ -681,8 +681,8 @@ fn rule(out: &mut String, table: &Report) {
          the cheapest walk (Lewis, Shedler 1979). Instructions per estimate \
          (`examples/coarseness.rs --count`, callgrind, 16^3 grid; global majorant / the \
          pyramid at `BALANCED`, their previous default / thinned): smooth cloud delta 1486 / \
-         1892 / 1448, decomposition 2309 / 2229 / 1410, weighted delta 2223 / 2013 / 1448; \
-         high contrast 2964 / 2507 / 2700, 4791 / 2954 / 2678, 4707 / 2727 / 2700 (more \
+         1892 / 1573, decomposition 2309 / 2229 / 1499, weighted delta 2223 / 2013 / 1572; \
+         high contrast 2964 / 2507 / 2930, 4791 / 2954 / 2862, 4707 / 2727 / 2930 (more \
          instructions than `BALANCED` there for delta tracking, fewer branches). Lookups per \
          estimate on the cloud: 10.7 global, 2.85 `BALANCED`, 0.92 thinned. Where the \
          thinning does not apply (a nearest grid, whose lookups may read a neighbouring \
@@ -699,9 +699,11 @@ fn rule(out: &mut String, table: &Report) {
          from one thread, the media's batches interleaved (`Experiment` runs batch `b` of \
          every medium before batch `b + 1` of any), so that the ratios compare the same \
          stretch of the run: the global's-work lines (the same work on two media) read \
-         0.98x to 1.16x in two earlier runs of this session's code, against 0.69x to 1.23x \
-         with two threads, and every line met the rule in both (the lowest: decomposition, \
-         0.90x on the cloud and 0.91x on the contrast grid). Next-flight, power-series CMF, next-flight power series, \
+         0.97x to 1.00x in the run before this one, against 0.69x to 1.23x with two threads \
+         (two runs), and every line met the rule there too (the lowest: decomposition, 0.83x \
+         on the cloud and 0.82x on the contrast grid; the thinned walk's null collisions cost \
+         a draw and a cell fetch each, about what a lookup costs on these cache-resident \
+         grids). Next-flight, power-series CMF, next-flight power series, \
          unidirectional and bidirectional keep the flat grid's pieces (`FINEST`): they gain \
          from tight pieces.\n",
     );

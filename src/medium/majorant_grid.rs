@@ -340,28 +340,19 @@ impl MajorantGrid {
     #[inline(always)]
     pub fn point_majorants_x4(&self, p: &Points4) -> Vec4 {
         let (s, o) = (self.to_cell_scale, self.to_cell_offset);
-        let last = self.last_cell;
-        let cell = |c: Vec4, s: f32, o: f32, last: f32| {
+        let [mx, my, mz] = self.resolution.map(|m| m as f32);
+        let cell = |c: Vec4, s: f32, o: f32, m: f32| {
             (c * s + Vec4::splat(o))
                 .max(Vec4::ZERO)
-                .min(Vec4::splat(last))
+                .min(Vec4::splat(m - 1.0))
                 .floor()
         };
         let (x, y, z) = (
-            cell(p.x, s.x, o.x, last.x),
-            cell(p.y, s.y, o.y, last.y),
-            cell(p.z, s.z, o.z, last.z),
+            cell(p.x, s.x, o.x, mx),
+            cell(p.y, s.y, o.y, my),
+            cell(p.z, s.z, o.z, mz),
         );
-        let (mx, my) = (last.x + 1.0, last.y + 1.0);
-        // The cell counts read from `last_cell` (not converted per call) and the index cast
-        // to `i32` (a whole number below `2^24`), not `usize`, whose cast from f32 is a longer
-        // saturating sequence per lane: delta tracking's thinned walk went from 1573 to 1448
-        // instructions per estimate on the smooth cloud, 2930 to 2700 on the high-contrast
-        // grid (callgrind, `coarseness --count`; the SSE2 truncation of all four lanes at once
-        // would save another 4%, not worth `unsafe` untimed).
-        let linear = (x + Vec4::splat(mx) * (y + Vec4::splat(my) * z))
-            .to_array()
-            .map(|i| i as i32);
+        let linear = (x + Vec4::splat(mx) * (y + Vec4::splat(my) * z)).to_array();
         let (lo, hi) = (self.bounds.min(), self.bounds.max());
         let inside = p.x.cmpge(Vec4::splat(lo.x))
             & p.x.cmple(Vec4::splat(hi.x))
