@@ -184,7 +184,8 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let settings = Settings {
         estimates: if quick { 32 } else { 256 },
-        threads: 2,
+        // One thread: the per-ns ratios compare media (docs/efficiency.md's reason).
+        threads: 1,
         ..Settings::default()
     };
     for (name, grid) in [
