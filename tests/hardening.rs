@@ -4,9 +4,11 @@
 
 use glam::Vec3;
 use volumetrics::distance::{AnalyticFlight, DistanceSampler};
-use volumetrics::medium::{DensityScale, ExponentialFog, Medium, OpticalDepth, Procedural};
+use volumetrics::medium::{
+    Coarseness, DensityScale, ExponentialFog, Grid, Medium, OpticalDepth, Procedural, SparseGrid,
+};
 use volumetrics::stats::{Significance, binomial_test};
-use volumetrics::transmittance::{Analytic, TransmittanceEstimator};
+use volumetrics::transmittance::{Analytic, RatioTracking, TransmittanceEstimator};
 use volumetrics::{Aabb, Ray};
 
 fn four_sigma() -> Significance {
@@ -1127,4 +1129,79 @@ fn blend_control_variance_follows_its_documented_closed_form_and_the_default_is_
     let (mean, second) = moments(&ResidualRatioTracking::default(), &mut rng);
     assert!((mean - exact).abs() < 1e-6, "{mean}");
     assert!(second / (mean * mean) - 1.0 < 1e-9);
+}
+
+/// The torture suite's case 370325 (the eighth session's shard): a ray grazing the upper x
+/// face of a box two ulps wide, far from the origin. The DDA's crossing of that face rounded
+/// before the clip's end, and the walk ended there, giving the rest of the ray (every z cell)
+/// the first cell's bound: lookups of 3.7e7 under a majorant of 98, ratio tracking `-inf`.
+/// Every piece, flat and from the pyramid, now bounds the lookups along it, and ratio
+/// tracking stays in `[0, 1]`.
+#[test]
+fn a_ray_grazing_a_face_a_few_ulps_wide_keeps_its_bounds() {
+    let b = Aabb::new(
+        Vec3::new(902.5683, -2531.821, 902.2488),
+        Vec3::new(902.5684, 4336.958, 902.88794),
+    )
+    .unwrap();
+    #[rustfmt::skip]
+    let voxels: Vec<f32> = vec![
+        4.054776e-39, 5.872e-39, 2.740931e-39, 0.33624423, 0.2268548, 0.0, 0.91354734,
+        5.717581e-39, 0.31430757, 9.157138e-39, 4.103421e-39, 0.24236685, 0.0, 0.0,
+        1.7799777e-6, 0.0, 0.0, 7.190388e-39, 7.9714217, 0.07641441, 0.0, 0.0, 0.0, 0.0,
+        0.7081367, 1.586457e-9, 0.81623554, 0.0, 2.55526e-39, 0.38101292, 8.996141e-39,
+        0.814876, 1637.1825, 0.58816147, 0.0, 0.0, 0.45230234, 1.451461e-39, 122.09088,
+        0.9581716, 0.0, 0.0, 3.299359e-39, 0.0, 7.2415954e-5, 9.729752e-39, 1.6196614e-7,
+        3.94921e-39, 0.04992515, 2.5257492e-9, 0.0, 0.0, 0.0, 0.15531057, 0.57217586,
+        0.78212845, 4.465246e-39, 0.75545865, 2339940.5, 0.14361364, 0.5568407, 65313856.0,
+        0.0, 0.26197994, 0.48075154, 6166.065, 0.0, 0.0, 259191.52, 1.0643623e-38, 0.0,
+        2.008672e-39, 0.96063006, 0.0, 0.27850688, 0.0, 0.0, 0.10589755, 0.0, 0.121447384,
+        5.351504e-39, 8.497213e-39, 0.006610611, 1.1307062e-38, 0.5482991, 4.42453e-39, 0.0,
+        29003750.0, 0.0, 0.4969312, 9.539187e-39, 0.0, 0.12537724, 1.0454395, 0.0, 0.7560076,
+        0.006591511, 0.0, 0.0, 0.5543988, 0.3071674, 0.0, 0.010798991, 1.1307684e-9,
+        8.845761e-39, 8.032837e-39, 9.643416, 9.308742e-39, 4.5220213e-7, 411.12137,
+        1.4722053e-6, 0.6532718, 0.89623505, 0.0, 833165500.0, 0.0, 4.791828e-7, 1.1460866e-38,
+        0.52541506, 1.0088228e-38, 0.00015819256, 0.0, 0.16056567, 0.0, 71697670.0,
+    ];
+    let scale = DensityScale::new(0.48683608, 0.3196192).unwrap();
+    let dense = Grid::new([5, 5, 5], voxels, b, scale).unwrap();
+    let sparse = SparseGrid::from_dense(&dense)
+        .with_majorant_resolution([5, 5, 5])
+        .unwrap();
+    let ray = Ray::new(
+        Vec3::new(902.5679, 2200.402, -171.23486),
+        Vec3::new(5.019691e-7, 0.0, 1.0),
+    )
+    .unwrap();
+    for c in [Coarseness::FINEST, Coarseness::BALANCED] {
+        let mut pieces = 0;
+        for s in sparse.majorants_with(&ray, 0.0, f32::INFINITY, c) {
+            pieces += 1;
+            for k in 0..=1000 {
+                let t = s.t_min + (s.t_max - s.t_min) * k as f32 / 1000.0;
+                let mu = sparse.coefficients(ray.at(t)).mu_t();
+                assert!(mu <= s.majorant, "{c:?}: mu_t {mu} above {s:?} at t = {t}");
+            }
+        }
+        assert!(pieces > 1, "{c:?}: the ray crosses several z cells");
+        for seed in 0..64 {
+            let estimator = RatioTracking::default().with_coarseness(c);
+            for t in [
+                estimator.transmittance(
+                    &sparse,
+                    &ray,
+                    f32::INFINITY,
+                    &mut rand_pcg::Pcg64Mcg::new(seed),
+                ),
+                estimator.transmittance(
+                    &dense,
+                    &ray,
+                    f32::INFINITY,
+                    &mut rand_pcg::Pcg64Mcg::new(seed),
+                ),
+            ] {
+                assert!((0.0..=1.0).contains(&t), "{c:?}: {t}");
+            }
+        }
+    }
 }

@@ -706,14 +706,16 @@ impl<R: FaceRule> Dda<'_, R> {
             self.done = true;
             return;
         }
-        self.cell[a] += self.step[a];
-        if self.cell[a] == self.limit[a] {
-            // Out through a face of the box: the last cell runs to the clipped end (the
-            // crossing distance may have rounded short of it).
-            self.t = self.t_end;
-            self.done = true;
+        if self.cell[a] + self.step[a] == self.limit[a] {
+            // Out through a face of the box before the clipped end: the crossing and the clip
+            // rounded apart (a ray grazing a face a few ulps wide). The walk stays in the last
+            // cell along this axis and goes on along the others, so every cell the ray still
+            // crosses bounds its stretch (ending here gave the rest of the ray this cell's
+            // bound: the torture suite's case 370325, lookups 3.7e7 under a majorant of 98).
+            self.t_next[a] = f32::INFINITY;
             return;
         }
+        self.cell[a] += self.step[a];
         self.t = self.t.max(n[a]);
         self.index = self.index.wrapping_add_signed(self.stride[a] as isize);
         self.t_next[a] = if R::SNAPS {

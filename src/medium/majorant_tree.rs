@@ -729,9 +729,15 @@ impl<R: FaceRule> TreeWalk<'_, R> {
         }
         let next = self.c[a] + self.step[a];
         if next < 0 || next >= self.dims[a] {
-            // Out through a face of the box: the last node runs to the clipped end.
-            self.t = self.t_end;
-            self.done = true;
+            // Out through a face of the box before the clipped end (the crossing and the clip
+            // rounded apart): the walk stops moving along this axis, holding the fine cell at
+            // that face, and goes on along the others (as the flat DDA does).
+            let last = self.tree.levels[0].resolution[a] - 1;
+            self.fixed[a] = if self.step[a] > 0 { last } else { 0 };
+            self.step[a] = 0;
+            self.strides[a] = 0;
+            self.t_next[a] = f32::INFINITY;
+            self.delta[a] = f32::INFINITY;
             return;
         }
         self.c[a] = next;
