@@ -8,7 +8,8 @@
 
 use crate::Ray;
 use crate::medium::{
-    Coarseness, Coefficients, Coefficients4, MajorantSegment, Medium, OpticalDepth, Points4,
+    Coarseness, Coefficients, Coefficients4, LookupLine, MajorantSegment, Medium, OpticalDepth,
+    Points4,
 };
 use glam::Vec3;
 use std::fmt;
@@ -291,6 +292,9 @@ impl<M: Medium, const BATCHED: bool> Medium for Counting<M, BATCHED> {
     /// The inner medium's for [`Counting::batched`], `false` for [`Counting::new`].
     const VECTORISED_LOOKUP: bool = BATCHED && M::VECTORISED_LOOKUP;
 
+    /// The inner medium's.
+    const LOOKS_UP_IN_WORLD: bool = M::LOOKS_UP_IN_WORLD;
+
     /// One lookup: counted, then forwarded.
     #[inline]
     fn coefficients(&self, p: Vec3) -> Coefficients {
@@ -367,6 +371,38 @@ impl<M: Medium, const BATCHED: bool> Medium for Counting<M, BATCHED> {
     #[inline(always)]
     fn point_majorants_x4(&self, points: &Points4) -> glam::Vec4 {
         self.inner.point_majorants_x4(points)
+    }
+
+    /// Forwarded (the inner medium's lookup frame).
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        self.inner.lookup_line(line)
+    }
+
+    /// One lookup in the lookup frame: counted, then forwarded.
+    #[inline]
+    fn lookup(&self, q: Vec3) -> Coefficients {
+        self.lookups.fetch_add(1, Ordering::Relaxed);
+        self.inner.lookup(q)
+    }
+
+    /// `lanes` lookups in the lookup frame: counted, then forwarded.
+    #[inline]
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Coefficients4 {
+        self.lookups.fetch_add(lanes as u64, Ordering::Relaxed);
+        self.inner.lookup_x4(q, lanes)
+    }
+
+    /// Forwarded, not counted.
+    #[inline(always)]
+    fn lookup_point_majorant(&self, q: Vec3) -> f32 {
+        self.inner.lookup_point_majorant(q)
+    }
+
+    /// Forwarded, not counted.
+    #[inline(always)]
+    fn lookup_point_majorants_x4(&self, q: &Points4) -> glam::Vec4 {
+        self.inner.lookup_point_majorants_x4(q)
     }
 
     /// One majorant query at `coarseness`: counted as [`Medium::majorants`] is.

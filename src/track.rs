@@ -47,7 +47,7 @@
 
 use crate::Ray;
 use crate::medium::{
-    Coarseness, Coefficients, Coefficients4, LANES, MajorantSegment, Medium, Points4,
+    Coarseness, Coefficients, Coefficients4, LANES, LookupLine, MajorantSegment, Medium, Points4,
 };
 use crate::random::exponential_and_uniform;
 use glam::{Vec3, Vec4};
@@ -92,12 +92,16 @@ pub enum Step {
 pub struct TentativeCollision<'s> {
     /// Distance along the ray.
     pub t: f32,
-    /// The point `x(t)`.
+    /// The point `x(t)`, in the world.
     pub point: Vec3,
-    /// The coefficients looked up at `point`.
+    /// The coefficients looked up at `x(t)` (on the medium's lookup line,
+    /// [`Medium::lookup_line`]: `point` itself unless the medium is placed by a map).
     pub coefficients: Coefficients,
     /// The piece the collision lies on.
     pub segment: &'s MajorantSegment,
+    /// The line the walk looks up on ([`Medium::lookup_line`] of the walk's ray): a visitor
+    /// that makes its own lookup (the chromatic walk's) makes it at `line.at(t)`.
+    pub line: &'s LookupLine,
     /// The rate the collision was drawn with.
     pub rate: f32,
     /// A uniform variate in `[0, 1)`, independent of this collision's distance and of every
@@ -115,9 +119,10 @@ pub struct TentativeCollision<'s> {
 pub struct CollisionBatch<'s> {
     /// Distances along the ray, increasing.
     pub t: [f32; LANES],
-    /// The points `x(t_k)`.
+    /// The points `x(t_k)`, in the world.
     pub points: Points4,
-    /// The coefficients looked up at the points.
+    /// The coefficients looked up at the points (on the medium's lookup line, as
+    /// [`TentativeCollision::coefficients`]).
     pub coefficients: Coefficients4,
     /// The collisions' own uniforms ([`TentativeCollision::u`]).
     pub u: [f32; LANES],
@@ -125,6 +130,8 @@ pub struct CollisionBatch<'s> {
     pub lanes: usize,
     /// The piece the collisions lie on.
     pub segment: &'s MajorantSegment,
+    /// The line the walk looks up on ([`TentativeCollision::line`]).
+    pub line: &'s LookupLine,
     /// The rate the collisions were drawn with.
     pub rate: f32,
 }
@@ -138,6 +145,7 @@ impl<'s> CollisionBatch<'s> {
             point: self.points.point(k),
             coefficients: self.coefficients.lane(k),
             segment: self.segment,
+            line: self.line,
             rate: self.rate,
             u: self.u[k],
         }
@@ -310,7 +318,8 @@ where
             let entry = (segment.t_min, false);
             return walk_rare(medium, ray, t_max, entry, coarseness, rng, visitor);
         }
-        return match walk_segment(medium, ray, &segment, rng, visitor) {
+        let line = medium.lookup_line(LookupLine::of(ray));
+        return match walk_segment(medium, ray, &line, &segment, rng, visitor) {
             ControlFlow::Break(end) => end,
             _ => WalkEnd::Escaped,
         };
@@ -338,6 +347,7 @@ where
     V: TrackVisitor,
 {
     let mut walked = false;
+    let line = medium.lookup_line(LookupLine::of(ray));
     // Driven in place (not moved into a `for` loop: the pieces' iterator is a large enum,
     // and the move was a `memcpy` per walk; callgrind, `coarseness --count`).
     let mut pieces = medium.majorants_with(ray, 0.0, t_max, coarseness);
@@ -346,7 +356,7 @@ where
             let entry = (segment.t_min, walked);
             return walk_rare(medium, ray, t_max, entry, coarseness, rng, visitor);
         }
-        if let ControlFlow::Break(end) = walk_segment(medium, ray, &segment, rng, visitor) {
+        if let ControlFlow::Break(end) = walk_segment(medium, ray, &line, &segment, rng, visitor) {
             return end;
         }
         walked = true;
@@ -384,6 +394,7 @@ where
     };
     let mut walked = walked;
     'frames: loop {
+        let line = medium.lookup_line(LookupLine::of(&frame.ray));
         for segment in medium.majorants_with(&frame.ray, frame.t_start, frame.t_max, coarseness) {
             if is_rare(&segment, !walked) {
                 if is_far(&segment, !walked) && segment.t_min < f32::INFINITY {
@@ -399,7 +410,7 @@ where
                 }
             }
             if let ControlFlow::Break(end) =
-                walk_segment(medium, &frame.ray, &segment, rng, visitor)
+                walk_segment(medium, &frame.ray, &line, &segment, rng, visitor)
             {
                 return frame.report(end, t_max);
             }
@@ -461,6 +472,7 @@ impl Frame {
 fn walk_segment<M, R, V>(
     medium: &M,
     ray: &Ray,
+    line: &LookupLine,
     segment: &MajorantSegment,
     rng: &mut R,
     visitor: &mut V,
@@ -503,9 +515,9 @@ where
     // cells (a fraction of a collision each, on average) go one collision at a time.
     let expected = (t_end - segment.t_min) * rate;
     let stopped = if M::VECTORISED_LOOKUP && expected >= SPARSE_PIECE {
-        piece.walk_in_batches(medium, ray, rng, visitor)
+        piece.walk_in_batches(medium, ray, line, rng, visitor)
     } else {
-        piece.walk_singly(medium, ray, rng, visitor)
+        piece.walk_singly(medium, ray, line, rng, visitor)
     };
     match stopped.or(end) {
         Some(t) => ControlFlow::Break(WalkEnd::Stopped { t }),
@@ -536,6 +548,7 @@ impl Piece<'_> {
         self,
         medium: &M,
         ray: &Ray,
+        line: &LookupLine,
         rng: &mut R,
         visitor: &mut V,
     ) -> Option<f32>
@@ -560,13 +573,14 @@ impl Piece<'_> {
             let u = next_u;
             (free_path, next_u) = exponential_and_uniform(rng);
             let point = ray.at(t);
-            let coefficients = medium.coefficients(point);
+            let coefficients = medium.lookup(line.at(t));
             crate::checks::check_majorant(coefficients.mu_t(), segment);
             let collision = TentativeCollision {
                 t,
                 point,
                 coefficients,
                 segment,
+                line,
                 rate,
                 u,
             };
@@ -585,6 +599,7 @@ impl Piece<'_> {
         self,
         medium: &M,
         ray: &Ray,
+        line: &LookupLine,
         rng: &mut R,
         visitor: &mut V,
     ) -> Option<f32>
@@ -632,9 +647,11 @@ impl Piece<'_> {
             let points_b = Points4::along(ray.origin(), ray.direction(), ts_b);
             let lanes_a = lanes.min(LANES);
             let lanes_b = lanes - lanes_a;
-            let looked_up_a = medium.coefficients_x4(&points_a, lanes_a);
+            // Looked up on the lookup line (the ray's own for media that look up in the
+            // world: the same points, computed once).
+            let looked_up_a = medium.lookup_x4(&line.points4(ts_a), lanes_a);
             let looked_up_b = if lanes_b > 0 {
-                medium.coefficients_x4(&points_b, lanes_b)
+                medium.lookup_x4(&line.points4(ts_b), lanes_b)
             } else {
                 Coefficients4::default()
             };
@@ -645,6 +662,7 @@ impl Piece<'_> {
                 u: [us[0], us[1], us[2], us[3]],
                 lanes: lanes_a,
                 segment,
+                line,
                 rate,
             };
             if let Some(t) = decide(visitor, &batch_a, rng) {
@@ -660,6 +678,7 @@ impl Piece<'_> {
                 u: [us[4], us[5], us[6], us[7]],
                 lanes: lanes_b,
                 segment,
+                line,
                 rate,
             };
             if let Some(t) = decide(visitor, &batch_b, rng) {

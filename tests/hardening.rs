@@ -2,13 +2,17 @@
 //! Closed-form ground truth; statistical checks with fixed seeds and exact binomial tests
 //! at 4 sigma.
 
-use glam::Vec3;
+use glam::{Affine3A, Mat3, Vec3};
+use volumetrics::colour::{
+    Channels, ChromaticRatioTracking, ChromaticScale, ChromaticTransmittance, Rgb, Tinted,
+};
 use volumetrics::distance::{AnalyticFlight, DistanceSampler};
 use volumetrics::medium::{
     Coarseness, DensityScale, ExponentialFog, Grid, Medium, OpticalDepth, Procedural, SparseGrid,
+    Transformed,
 };
-use volumetrics::stats::{Significance, binomial_test};
-use volumetrics::transmittance::{Analytic, RatioTracking, TransmittanceEstimator};
+use volumetrics::stats::{MeanVariance, Significance, binomial_test};
+use volumetrics::transmittance::{Analytic, DeltaTracking, RatioTracking, TransmittanceEstimator};
 use volumetrics::{Aabb, Ray};
 
 fn four_sigma() -> Significance {
@@ -1202,6 +1206,152 @@ fn a_ray_grazing_a_face_a_few_ulps_wide_keeps_its_bounds() {
             ] {
                 assert!((0.0..=1.0).contains(&t), "{c:?}: {t}");
             }
+        }
+    }
+}
+
+/// The far placed grid of [`a_medium_placed_far_out_is_looked_up_on_its_local_line`]: an
+/// 8^3 trilinear grid of high contrast (one voxel in five dense) in the unit box, placed by
+/// the skewed map of torture case 732206, at `translation`.
+fn placed_contrast_grid(translation: Vec3) -> Transformed<Grid> {
+    let voxels: Vec<f32> = (0..512u32)
+        .map(|i| {
+            let h = i.wrapping_mul(2_654_435_761) >> 8;
+            let u = h as f32 / (1 << 24) as f32;
+            if h % 5 == 0 { 40.0 * u } else { 0.5 * u }
+        })
+        .collect();
+    let scale = DensityScale::new(0.5, 1.5).unwrap();
+    let grid = Grid::new([8; 3], voxels, Aabb::UNIT, scale).unwrap();
+    let matrix = Mat3::from_cols(
+        Vec3::new(0.5626, 0.6228, -0.1184),
+        Vec3::new(-0.2514, -0.2534, 0.0441),
+        Vec3::new(-0.0255, 0.0500, 0.1418),
+    );
+    Transformed::new(grid, Affine3A::from_mat3_translation(matrix, translation)).unwrap()
+}
+
+/// Item 2, for media placed by a map: torture case 732206 (10^6 run, shard 368312..791352).
+/// A grid placed 1e5 from the world origin was looked up at world points `o + t d`, which
+/// `f32` rounds there to a lattice of spacing 0.0078, about a third of a cell of this
+/// grid; mapped to the local frame they left the cells whose majorants the pieces of the
+/// exact local line carry, and ratio tracking at balanced pieces returned -0.32. The walk
+/// now computes every lookup point on the local line `L o + t L d`, with `L o` mapped in
+/// `f64` ([`Medium::lookup_line`]). The same line relative to the medium, placed at the
+/// origin and far out, gives estimates in `[0, 1]` whose means agree with an independent
+/// midpoint quadrature of `tau` along the exact local line, to 4 sigma.
+#[test]
+fn a_medium_placed_far_out_is_looked_up_on_its_local_line() {
+    let far_translation = Vec3::new(97_034.555, 97_034.555, 97_034.555);
+    let near = placed_contrast_grid(Vec3::ZERO);
+    let far = placed_contrast_grid(far_translation);
+    let to_world = Affine3A::from_mat3_translation(
+        Mat3::from_cols(
+            Vec3::new(0.5626, 0.6228, -0.1184),
+            Vec3::new(-0.2514, -0.2534, 0.0441),
+            Vec3::new(-0.0255, 0.0500, 0.1418),
+        ),
+        Vec3::ZERO,
+    );
+    let local_from_world = to_world.as_daffine3().inverse();
+    let centre = to_world.transform_point3(Vec3::splat(0.5));
+    let directions = [
+        Vec3::new(0.97794175, 0.041969474, 0.20461845),
+        Vec3::new(-0.3, 0.9, 0.2),
+        Vec3::new(0.1, -0.2, 0.95),
+        Vec3::new(0.6, 0.6, -0.5),
+    ];
+    for d in directions {
+        let d = d.normalize();
+        // The far origin in f32, and the same point relative to the medium near the origin
+        // (the difference of two f32 within a factor 2 of each other is exact).
+        let far_origin = far_translation + (centre - 2.0 * d);
+        let offset = far_origin - far_translation;
+        let far_ray = Ray::from_unit(far_origin, d);
+        let near_ray = Ray::from_unit(offset, d);
+        // tau along the exact local line `L offset + t L d`, by the midpoint rule.
+        let lo = local_from_world.transform_point3(offset.as_dvec3());
+        let ld = local_from_world.transform_vector3(d.as_dvec3());
+        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+        for a in 0..3 {
+            let (s0, s1) = ((0.0 - lo[a]) / ld[a], (1.0 - lo[a]) / ld[a]);
+            t0 = t0.max(s0.min(s1));
+            t1 = t1.min(s0.max(s1));
+        }
+        assert!(t0 < t1, "the ray crosses the box");
+        let steps = 200_000;
+        let h = (t1 - t0) / steps as f64;
+        let tau: f64 = (0..steps)
+            .map(|j| {
+                let q = lo + ld * (t0 + (j as f64 + 0.5) * h);
+                near.inner().coefficients(q.as_vec3()).mu_t() as f64 * h
+            })
+            .sum();
+        let exact = (-tau).exp();
+        assert!(
+            exact > 0.02 && exact < 0.98,
+            "T = {exact}: a test with contrast"
+        );
+        for (name, ratio) in [
+            (
+                "ratio, balanced",
+                RatioTracking::default().with_coarseness(Coarseness::BALANCED),
+            ),
+            ("ratio", RatioTracking::default()),
+        ] {
+            for (placement, medium, ray) in [("near", &near, &near_ray), ("far", &far, &far_ray)] {
+                let mut stats = MeanVariance::default();
+                for seed in 0..20_000u128 {
+                    let mut rng = rand_pcg::Pcg64Mcg::new(seed);
+                    let t = ratio.transmittance(medium, ray, f32::INFINITY, &mut rng);
+                    assert!(
+                        (0.0..=1.0).contains(&t),
+                        "{name}, {placement}, {d}: estimate {t} outside [0, 1]"
+                    );
+                    stats.push(t as f64);
+                }
+                let sigma = stats.standard_error().max(1e-6);
+                assert!(
+                    (stats.mean() - exact).abs() < 4.0 * sigma,
+                    "{name}, {placement}, {d}: mean {} vs T = {exact} (sigma {sigma})",
+                    stats.mean()
+                );
+            }
+        }
+        // Tinted (the chromatic walk looks up on the line too): `mu_t_c = s_c mu_t`, so
+        // `T_c = exp(-s_c tau)`.
+        let s = Rgb::new(0.5, 1.0, 2.0);
+        for (placement, medium, ray) in [("near", &near, &near_ray), ("far", &far, &far_ray)] {
+            let tinted = Tinted::new(medium, ChromaticScale::new(Rgb::ZERO, s).unwrap()).unwrap();
+            let mut stats = [MeanVariance::default(); 3];
+            for seed in 0..20_000u128 {
+                let mut rng = rand_pcg::Pcg64Mcg::new(seed);
+                let t = ChromaticRatioTracking.transmittance(&tinted, ray, f32::INFINITY, &mut rng);
+                for (c, stat) in stats.iter_mut().enumerate() {
+                    let t = t.channel(c);
+                    assert!((0.0..=1.0).contains(&t), "rgb, {placement}, {d}: {t}");
+                    stat.push(t as f64);
+                }
+            }
+            for (c, stat) in stats.iter().enumerate() {
+                let exact = (-(s.channel(c) as f64) * tau).exp();
+                let sigma = stat.standard_error().max(1e-6);
+                assert!(
+                    (stat.mean() - exact).abs() < 4.0 * sigma,
+                    "rgb {c}, {placement}, {d}: mean {} vs T = {exact} (sigma {sigma})",
+                    stat.mean()
+                );
+            }
+        }
+        for (placement, medium, ray) in [("near", &near, &near_ray), ("far", &far, &far_ray)] {
+            let escapes = (0..20_000u128)
+                .filter(|&seed| {
+                    let mut rng = rand_pcg::Pcg64Mcg::new(seed);
+                    DeltaTracking.transmittance(medium, ray, f32::INFINITY, &mut rng) == 1.0
+                })
+                .count() as u64;
+            let test = binomial_test(escapes, 20_000, exact, four_sigma());
+            assert!(test.passed(), "delta, {placement}, {d}: {test:?}");
         }
     }
 }

@@ -4,7 +4,7 @@ use super::{
     Channels, ChromaticCoefficients, ChromaticMedium, ChromaticOpticalDepth, ChromaticSegment,
 };
 use crate::Ray;
-use crate::medium::{Coarseness, Points4};
+use crate::medium::{Coarseness, LookupLine, Points4};
 use glam::Vec3;
 use std::fmt;
 
@@ -84,6 +84,24 @@ impl<C: Channels, M: ChromaticMedium<C>, F: Fn(Vec3) -> C> ChromaticMedium<C>
     #[inline(always)]
     fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Self::Lanes<'_> {
         self.medium.coefficients_x4(points, lanes)
+    }
+
+    // The lookups are the inner medium's, in its frame; the emission takes world points.
+    const LOOKS_UP_IN_WORLD: bool = M::LOOKS_UP_IN_WORLD;
+
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        self.medium.lookup_line(line)
+    }
+
+    #[inline(always)]
+    fn lookup(&self, q: Vec3) -> ChromaticCoefficients<C> {
+        self.medium.lookup(q)
+    }
+
+    #[inline(always)]
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Self::Lanes<'_> {
+        self.medium.lookup_x4(q, lanes)
     }
 
     #[inline]

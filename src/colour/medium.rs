@@ -2,7 +2,9 @@
 
 use super::{Channels, ChromaticLanes, ScaledDensities};
 use crate::Ray;
-use crate::medium::{Coarseness, Coefficients, MajorantSegment, Medium, OpticalDepth, Points4};
+use crate::medium::{
+    Coarseness, Coefficients, LookupLine, MajorantSegment, Medium, OpticalDepth, Points4,
+};
 use glam::Vec3;
 use std::fmt;
 
@@ -241,6 +243,32 @@ pub trait ChromaticMedium<C: Channels> {
         let _ = coarseness;
         self.single_majorant(ray, t_min, t_max)
     }
+
+    /// Whether the lookup frame is the world ([`Medium::LOOKS_UP_IN_WORLD`]): `true` by
+    /// default, the grey medium's for a tinted one.
+    const LOOKS_UP_IN_WORLD: bool = true;
+
+    /// The line of `line` in the frame [`ChromaticMedium::lookup`] takes its points in, as
+    /// [`Medium::lookup_line`]: the line itself (the world) by default; a tinted
+    /// [`Transformed`](crate::medium::Transformed) grid's local line.
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        line
+    }
+
+    /// The coefficients at a point of the lookup frame ([`Medium::lookup`]):
+    /// [`ChromaticMedium::coefficients`] by default.
+    #[inline(always)]
+    fn lookup(&self, q: Vec3) -> ChromaticCoefficients<C> {
+        self.coefficients(q)
+    }
+
+    /// [`ChromaticMedium::lookup`] at four points ([`Medium::lookup_x4`]):
+    /// [`ChromaticMedium::coefficients_x4`] by default.
+    #[inline(always)]
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Self::Lanes<'_> {
+        self.coefficients_x4(q, lanes)
+    }
 }
 
 /// The first `lanes` of four points looked up one by one (the lane-major layout for media
@@ -281,6 +309,8 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticMedium<C> for &M {
 
     const VECTORISED_LOOKUP: bool = M::VECTORISED_LOOKUP;
 
+    const LOOKS_UP_IN_WORLD: bool = M::LOOKS_UP_IN_WORLD;
+
     #[inline(always)]
     fn coefficients(&self, p: Vec3) -> ChromaticCoefficients<C> {
         (**self).coefficients(p)
@@ -294,6 +324,21 @@ impl<C: Channels, M: ChromaticMedium<C> + ?Sized> ChromaticMedium<C> for &M {
     #[inline(always)]
     fn emission(&self, p: Vec3) -> C {
         (**self).emission(p)
+    }
+
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        (**self).lookup_line(line)
+    }
+
+    #[inline(always)]
+    fn lookup(&self, q: Vec3) -> ChromaticCoefficients<C> {
+        (**self).lookup(q)
+    }
+
+    #[inline(always)]
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Self::Lanes<'_> {
+        (**self).lookup_x4(q, lanes)
     }
 
     #[inline(always)]
@@ -595,6 +640,24 @@ impl<M: Medium, C: Channels> ChromaticMedium<C> for Tinted<M, C> {
         C::splat_channels(self.medium.emission(p))
     }
 
+    const LOOKS_UP_IN_WORLD: bool = M::LOOKS_UP_IN_WORLD;
+
+    /// The grey medium's lookup frame.
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        self.medium.lookup_line(line)
+    }
+
+    #[inline(always)]
+    fn lookup(&self, q: Vec3) -> ChromaticCoefficients<C> {
+        self.scale.coefficients(self.medium.lookup(q).mu_t())
+    }
+
+    #[inline(always)]
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Self::Lanes<'_> {
+        ScaledDensities::new(self.medium.lookup_x4(q, lanes).mu_t(), &self.scale)
+    }
+
     finest_majorants!(ChromaticSegment<C>);
 
     /// The grey medium's pieces at `coarseness` ([`Medium::majorants_with`]: a grid's
@@ -724,6 +787,19 @@ impl<C: Channels, M: ChromaticMedium<C>> Medium for ChannelView<M, C> {
     #[inline(always)]
     fn coefficients(&self, p: Vec3) -> Coefficients {
         self.medium.coefficients(p).channel(self.channel)
+    }
+
+    const LOOKS_UP_IN_WORLD: bool = M::LOOKS_UP_IN_WORLD;
+
+    /// The chromatic medium's lookup frame.
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        self.medium.lookup_line(line)
+    }
+
+    #[inline(always)]
+    fn lookup(&self, q: Vec3) -> Coefficients {
+        self.medium.lookup(q).channel(self.channel)
     }
 
     finest_majorants!(MajorantSegment);

@@ -2,7 +2,7 @@
 
 use super::{Channels, ChromaticCoefficients, ChromaticLanes, ChromaticMedium, ChromaticSegment};
 use crate::Ray;
-use crate::medium::{Coefficients, Coefficients4, MajorantSegment, Medium, Points4};
+use crate::medium::{Coefficients, Coefficients4, LookupLine, MajorantSegment, Medium, Points4};
 use crate::track::{
     self, CollisionBatch, SegmentAction, Step, TentativeCollision, TrackVisitor, WalkEnd,
 };
@@ -178,6 +178,12 @@ impl<'m, 'c, C: Channels, M: ChromaticMedium<C> + ?Sized> Medium for Pieces<'m, 
         Coefficients4::default()
     }
 
+    /// The chromatic medium's: the walk hands it to the visitor, which looks up on it.
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        self.medium.lookup_line(line)
+    }
+
     #[inline(always)]
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
         PiecesIter {
@@ -235,7 +241,13 @@ where
         collision: &TentativeCollision<'_>,
         rng: &mut R,
     ) -> Step {
-        let coefficients = self.medium.coefficients(collision.point);
+        // (The world point itself where the lookup frame is the world: the same point.)
+        let q = if M::LOOKS_UP_IN_WORLD {
+            collision.point
+        } else {
+            collision.line.at(collision.t)
+        };
+        let coefficients = self.medium.lookup(q);
         crate::checks::check_majorant(coefficients.mu_t().max_channel(), collision.segment);
         self.visitor.collide(
             &ChromaticCollision {
@@ -257,7 +269,12 @@ where
         rng: &mut R,
     ) -> Option<usize> {
         self.points = batch.points;
-        let coefficients = self.medium.coefficients_x4(&self.points, batch.lanes);
+        let coefficients = if M::LOOKS_UP_IN_WORLD {
+            self.medium.lookup_x4(&self.points, batch.lanes)
+        } else {
+            let q = batch.line.points4(Vec4::from_array(batch.t));
+            self.medium.lookup_x4(&q, batch.lanes)
+        };
         for k in 0..batch.lanes {
             crate::checks::check_majorant(coefficients.lane(k).mu_t().max_channel(), batch.segment);
         }

@@ -2,7 +2,7 @@ use super::event_probabilities::EventProbabilities;
 use super::weighted::WeightedWalk;
 use super::{DistanceSampler, FreeFlight};
 use crate::Ray;
-use crate::medium::{Coarseness, Coefficients, MajorantSegment, Medium};
+use crate::medium::{Coarseness, Coefficients, LookupLine, MajorantSegment, Medium};
 use crate::random::standard_exponential;
 use crate::track::{SegmentAction, Step, TentativeCollision, TrackVisitor, WalkEnd, walk_with};
 use crate::transmittance::Control;
@@ -232,7 +232,7 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for DecompositionTracking {
         match thinned {
             // No residual collision before the control's: the control's collision.
             Some(ThinnedEnd::Stopped { t }) => {
-                return self.control_collision(medium, ray.at(t), t, control_mu, 1.0);
+                return self.control_collision(medium, ray, t, control_mu, 1.0);
             }
             Some(end) => return end.flight(),
             None => {}
@@ -251,7 +251,7 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for DecompositionTracking {
                     && state.residual.hit.is_none()
                     && state.residual.weight != 0.0 =>
             {
-                self.control_collision(medium, ray.at(t), t, state.mu_c, state.residual.weight)
+                self.control_collision(medium, ray, t, state.mu_c, state.residual.weight)
             }
             end => state.residual.flight(end),
         }
@@ -259,24 +259,25 @@ impl<M: Medium + ?Sized> DistanceSampler<M> for DecompositionTracking {
 }
 
 impl DecompositionTracking {
-    /// The collision of the control part at `t` (control `mu_c` there): its coefficients from
-    /// the control albedo where one is given, else looked up.
+    /// The collision of the control part at `t` on `ray` (control `mu_c` there): its
+    /// coefficients from the control albedo where one is given, else looked up (on the
+    /// medium's lookup line).
     #[inline]
     fn control_collision<M: Medium + ?Sized>(
         &self,
         medium: &M,
-        point: glam::Vec3,
+        ray: &Ray,
         t: f32,
         mu_c: f32,
         weight: f32,
     ) -> FreeFlight {
         let coefficients = match self.control_albedo {
             Some(albedo) => Coefficients::new(1.0 - albedo, albedo).scaled(mu_c),
-            None => medium.coefficients(point),
+            None => medium.lookup(medium.lookup_line(LookupLine::of(ray)).at(t)),
         };
         FreeFlight::Collision {
             t,
-            point,
+            point: ray.at(t),
             coefficients,
             weight,
         }

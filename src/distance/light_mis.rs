@@ -3,7 +3,7 @@
 
 use super::{DistanceSampler, Equiangular, FreeFlight};
 use crate::Ray;
-use crate::medium::{MajorantSegment, Medium};
+use crate::medium::{LookupLine, MajorantSegment, Medium};
 use crate::phase::PhaseFunction;
 use crate::random::uniform;
 use crate::transmittance::{Control, TransmittanceEstimator};
@@ -632,7 +632,7 @@ impl<D, E> SingleScattering<D, E> {
             if let Some(eq) = equiangular {
                 let s = eq.sample(uniform(rng));
                 let point = ray.at(s.t);
-                let c = medium.coefficients(point);
+                let c = medium.lookup(medium.lookup_line(LookupLine::of(ray)).at(s.t));
                 let w = if mis {
                     weights(s.t, c.mu_t()).equiangular
                 } else {

@@ -75,6 +75,8 @@ impl<M: Medium> Medium for AtCoarseness<M> {
         self.inner.emission(p)
     }
 
+    super::forward_lookup_frame!(inner);
+
     #[inline(always)]
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {
         self.inner

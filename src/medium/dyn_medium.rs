@@ -1,6 +1,8 @@
 //! The object-safe face of [`Medium`], for scenes that mix medium types.
 
-use super::{Coarseness, Coefficients, Coefficients4, MajorantSegment, Medium, Points4};
+use super::{
+    Coarseness, Coefficients, Coefficients4, LookupLine, MajorantSegment, Medium, Points4,
+};
 use crate::Ray;
 use glam::Vec3;
 
@@ -29,6 +31,12 @@ pub trait DynMedium {
     fn dyn_coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4;
     /// [`Medium::emission`].
     fn dyn_emission(&self, p: Vec3) -> f32;
+    /// [`Medium::lookup_line`].
+    fn dyn_lookup_line(&self, line: LookupLine) -> LookupLine;
+    /// [`Medium::lookup`].
+    fn dyn_lookup(&self, q: Vec3) -> Coefficients;
+    /// [`Medium::lookup_x4`].
+    fn dyn_lookup_x4(&self, q: &Points4, lanes: usize) -> Coefficients4;
     /// [`Medium::majorants`], boxed.
     fn dyn_majorants(
         &self,
@@ -72,6 +80,18 @@ impl<M: Medium> DynMedium for M {
 
     fn dyn_emission(&self, p: Vec3) -> f32 {
         self.emission(p)
+    }
+
+    fn dyn_lookup_line(&self, line: LookupLine) -> LookupLine {
+        self.lookup_line(line)
+    }
+
+    fn dyn_lookup(&self, q: Vec3) -> Coefficients {
+        self.lookup(q)
+    }
+
+    fn dyn_lookup_x4(&self, q: &Points4, lanes: usize) -> Coefficients4 {
+        self.lookup_x4(q, lanes)
     }
 
     fn dyn_majorants(
@@ -129,6 +149,21 @@ impl Medium for dyn DynMedium + '_ {
 
     fn emission(&self, p: Vec3) -> f32 {
         self.dyn_emission(p)
+    }
+
+    /// Not known statically: the line is asked for.
+    const LOOKS_UP_IN_WORLD: bool = false;
+
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        self.dyn_lookup_line(line)
+    }
+
+    fn lookup(&self, q: Vec3) -> Coefficients {
+        self.dyn_lookup(q)
+    }
+
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Coefficients4 {
+        self.dyn_lookup_x4(q, lanes)
     }
 
     fn majorants(&self, ray: &Ray, t_min: f32, t_max: f32) -> Self::Majorants<'_> {

@@ -75,6 +75,9 @@ impl<M: Medium, F: Fn(Vec3) -> f32> Medium for Emissive<M, F> {
         self.medium.coefficients_x4(points, lanes)
     }
 
+    // The lookups are the inner medium's, in its frame; the emission takes world points.
+    super::forward_lookup_frame!(medium);
+
     #[inline]
     fn emission(&self, p: Vec3) -> f32 {
         (self.emission)(p)

@@ -1,6 +1,6 @@
 //! What a wrapper that changes only the majorants of a medium forwards unchanged: the lookups
 //! (`coefficients`, `coefficients_x4`, `VECTORISED_LOOKUP`), the emission, and the closed-form
-//! optical depth; and what a grid forwards to its majorant grid. One definition for `canonical::ScaledMajorant` and
+//! optical depth, and the lookup frame; and what a grid forwards to its majorant grid. One definition for `canonical::ScaledMajorant` and
 //! [`super::StochasticMajorant`] (and the closed form for [`super::AtCoarseness`], whose
 //! lookups are always inlined).
 
@@ -27,6 +27,37 @@ macro_rules! forward_lookups {
         #[inline]
         fn emission(&self, p: glam::Vec3) -> f32 {
             self.$inner.emission(p)
+        }
+
+        $crate::medium::forward_lookup_frame!($inner);
+    };
+}
+
+/// Inside `impl Medium for Wrapper<M>` whose lookups are those of the medium in field
+/// `$inner`: its lookup frame ([`Medium::lookup_line`](super::Medium::lookup_line)) and the
+/// lookups in it, forwarded (so that a wrapped [`Transformed`](super::Transformed) keeps
+/// looking up on its local line).
+macro_rules! forward_lookup_frame {
+    ($inner:ident) => {
+        const LOOKS_UP_IN_WORLD: bool = M::LOOKS_UP_IN_WORLD;
+
+        #[inline(always)]
+        fn lookup_line(&self, line: $crate::medium::LookupLine) -> $crate::medium::LookupLine {
+            self.$inner.lookup_line(line)
+        }
+
+        #[inline(always)]
+        fn lookup(&self, q: glam::Vec3) -> $crate::medium::Coefficients {
+            self.$inner.lookup(q)
+        }
+
+        #[inline(always)]
+        fn lookup_x4(
+            &self,
+            q: &$crate::medium::Points4,
+            lanes: usize,
+        ) -> $crate::medium::Coefficients4 {
+            self.$inner.lookup_x4(q, lanes)
         }
     };
 }
@@ -114,4 +145,4 @@ macro_rules! majorants_of_grid {
     };
 }
 
-pub(crate) use {forward_lookups, forward_optical_depth, majorants_of_grid};
+pub(crate) use {forward_lookup_frame, forward_lookups, forward_optical_depth, majorants_of_grid};

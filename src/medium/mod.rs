@@ -4,6 +4,20 @@
 //! the unit of cost the crate counts), and piecewise-constant bounds of `mu_t` along a ray
 //! ([`MajorantSegment`]s). Media with a closed-form optical thickness also implement
 //! [`OpticalDepth`], which the analytic estimator and sampler require.
+//!
+//! **The lookup frame.** The walks look up on a line, not at world points: each asks the
+//! medium once per ray for the ray's line in the frame it looks up in
+//! ([`Medium::lookup_line`], a [`LookupLine`]) and computes every lookup point on it
+//! ([`Medium::lookup`]). For most media that frame is the world and the line is the ray's
+//! own (the defaults, at no cost: the same points, computed once). A medium placed by a map
+//! ([`Transformed`]) maps the ray instead, its origin in `f64`: a world point far from the
+//! world origin is rounded to the world's `f32` spacing, which can be a sizeable part of a
+//! small medium placed there, while the local line is as precise as local coordinates, and is
+//! the line its majorant pieces were found on (pbrt-v4 maps a ray into a medium's frame
+//! likewise). [`Medium::coefficients`] stays the lookup at a world point, for callers that
+//! have one. A wrapper that forwards its lookups forwards the frame too (every wrapper of the
+//! crate does); one that does not is looked up at world points, correct but as imprecise
+//! there as the world is.
 
 mod at_coarseness;
 mod coefficients;
@@ -15,6 +29,7 @@ mod forward;
 mod grid;
 mod homogeneous;
 mod lanes;
+mod lookup_line;
 mod majorant_grid;
 mod majorant_segment;
 mod majorant_tree;
@@ -34,10 +49,11 @@ pub use density_scale::{DensityScale, DensityScaleError};
 pub use dyn_medium::DynMedium;
 pub use emissive::Emissive;
 pub use fog::{ExponentialFog, ExponentialFogError};
-pub(crate) use forward::{forward_lookups, forward_optical_depth};
+pub(crate) use forward::{forward_lookup_frame, forward_lookups, forward_optical_depth};
 pub use grid::{Grid, GridError, Interpolation};
 pub use homogeneous::{Homogeneous, HomogeneousError};
 pub use lanes::{Coefficients4, LANES, Points4};
+pub use lookup_line::LookupLine;
 pub use majorant_grid::{CellBound, GridMajorants, MajorantGrid, MajorantGridError};
 pub use majorant_segment::MajorantSegment;
 pub use majorant_tree::{Coarseness, CoarsenessError, MajorantTree};
@@ -174,6 +190,58 @@ pub trait Medium {
             self.point_majorant(points.point(k))
         }))
     }
+
+    /// Whether the lookup frame is the world: [`Medium::lookup_line`] is the identity and
+    /// [`Medium::lookup`] is [`Medium::coefficients`] (the defaults). `true` by default;
+    /// a medium that overrides the lookup frame sets it `false`, and a wrapper forwards its
+    /// inner medium's. A visitor that makes its own lookups (the chromatic walk's) then
+    /// looks up at the world points it already has, without computing the line's.
+    const LOOKS_UP_IN_WORLD: bool = true;
+
+    /// The line of `line` (a ray's, [`LookupLine::of`]) in this medium's *lookup frame*:
+    /// the frame of the points [`Medium::lookup`] takes, with the same parameter `t`. The
+    /// walk maps the ray once and computes every lookup point on the mapped line; the
+    /// majorant pieces of a ray bound `mu_t` at `lookup(lookup_line(LookupLine::of(ray)).at(t))`
+    /// over each piece.
+    ///
+    /// The default is the line itself: the lookup frame is the world, and the lookups are
+    /// [`Medium::coefficients`]. A medium placed by a map ([`Transformed`]) maps the line to
+    /// its local frame, where points far out in the world keep the precision that world
+    /// `f32` points there have lost; a wrapper that forwards its lookups forwards these
+    /// methods too.
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        line
+    }
+
+    /// The coefficients at `q`, a point of the lookup frame ([`Medium::lookup_line`]): one
+    /// lookup, [`Medium::coefficients`] by default.
+    #[inline(always)]
+    fn lookup(&self, q: Vec3) -> Coefficients {
+        self.coefficients(q)
+    }
+
+    /// [`Medium::lookup`] at the first `lanes` of four lookup-frame points, as
+    /// [`Medium::coefficients_x4`] (each lane bit for bit the scalar lookup), which it is by
+    /// default.
+    #[inline(always)]
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Coefficients4 {
+        self.coefficients_x4(q, lanes)
+    }
+
+    /// [`Medium::point_majorant`] at a lookup-frame point (at least `lookup(q).mu_t()`);
+    /// [`Medium::point_majorant`] by default.
+    #[inline(always)]
+    fn lookup_point_majorant(&self, q: Vec3) -> f32 {
+        self.point_majorant(q)
+    }
+
+    /// [`Medium::lookup_point_majorant`] at four lookup-frame points;
+    /// [`Medium::point_majorants_x4`] by default.
+    #[inline(always)]
+    fn lookup_point_majorants_x4(&self, q: &Points4) -> glam::Vec4 {
+        self.point_majorants_x4(q)
+    }
 }
 
 /// A medium whose optical thickness has a closed form along any ray, with its inverse.
@@ -193,6 +261,8 @@ impl<M: Medium + ?Sized> Medium for &M {
         Self: 'a;
 
     const VECTORISED_LOOKUP: bool = M::VECTORISED_LOOKUP;
+
+    const LOOKS_UP_IN_WORLD: bool = M::LOOKS_UP_IN_WORLD;
 
     /// Always inlined (and the four-lane lookup), as the media's own are: a walk over
     /// `&Grid` paid a call per lookup that one over `Grid` does not (callgrind, `coarseness
@@ -265,6 +335,31 @@ impl<M: Medium + ?Sized> Medium for &M {
     #[inline(always)]
     fn point_majorants_x4(&self, points: &Points4) -> glam::Vec4 {
         (**self).point_majorants_x4(points)
+    }
+
+    #[inline(always)]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        (**self).lookup_line(line)
+    }
+
+    #[inline(always)]
+    fn lookup(&self, q: Vec3) -> Coefficients {
+        (**self).lookup(q)
+    }
+
+    #[inline(always)]
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Coefficients4 {
+        (**self).lookup_x4(q, lanes)
+    }
+
+    #[inline(always)]
+    fn lookup_point_majorant(&self, q: Vec3) -> f32 {
+        (**self).lookup_point_majorant(q)
+    }
+
+    #[inline(always)]
+    fn lookup_point_majorants_x4(&self, q: &Points4) -> glam::Vec4 {
+        (**self).lookup_point_majorants_x4(q)
     }
 }
 

@@ -176,11 +176,13 @@ impl<M: Medium> Medium for StochasticMajorant<M> {
         }
         let call = self.calls.fetch_add(1, Ordering::Relaxed);
         let n = self.samples as f32;
+        // Sampled where the walk will look up: on the inner medium's lookup line.
+        let line = self.inner.lookup_line(super::LookupLine::of(ray));
         let max = (0..self.samples).fold(0.0f32, |max, i| {
             let h = mix64(call.wrapping_mul(u64::from(Self::MAX_SAMPLES)) ^ u64::from(i));
             let u = unit_from_24_bits((h >> 40) as u32);
             let t = (first.t_min + (i as f32 + u) / n * length).min(t_end);
-            max.max(self.inner.coefficients(ray.at(t)).mu_t())
+            max.max(self.inner.lookup(line.at(t)).mu_t())
         });
         StochasticMajorants::Guessed(Some(MajorantSegment {
             t_min: first.t_min,

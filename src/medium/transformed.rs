@@ -1,8 +1,10 @@
 //! A medium placed in the world by an affine map (a grid placed by a matrix).
 
-use super::{Coarseness, Coefficients, Coefficients4, MajorantSegment, Medium, Points4};
+use super::{
+    Coarseness, Coefficients, Coefficients4, LookupLine, MajorantSegment, Medium, Points4,
+};
 use crate::Ray;
-use glam::{Affine3A, Vec3, Vec4};
+use glam::{Affine3A, DAffine3, Vec3, Vec4};
 use std::fmt;
 
 /// A medium defined in its own *local* frame, placed in the world by an invertible affine map
@@ -20,6 +22,15 @@ use std::fmt;
 /// pieces with their ends divided by `k` and their bounds unchanged: the inner majorant grid
 /// (DDA and all) serves the transformed medium exactly, up to rounding at piece ends. Lookups
 /// cost one affine map more (on four lanes for the vectorised lookup).
+///
+/// Lookups along a ray happen on its local line ([`Medium::lookup_line`]): the walk maps
+/// the ray's origin once, in `f64` (`L o` sums terms of about `|L| |o|` that cancel: in
+/// `f32` they would lose `ulp(|L| |o|)`), and the direction `L d`, and computes every lookup
+/// point as `L o + t L d` in local coordinates. Mapping world points instead would look up
+/// where `f32` rounds `o + t d` in the world: at 1e5 from the world origin that is a lattice
+/// of spacing 0.0078, a few percent of a small medium placed there, and the lookups would
+/// leave the majorant cells found on the exact line (ratio tracking then goes negative).
+/// [`Medium::coefficients`] at a world point maps the point, as it must.
 ///
 /// Far from the origin, place a medium by a transform rather than by world-space bounds: its
 /// lookups then happen in local coordinates near the origin, where `f32` is fine-grained.
@@ -51,6 +62,8 @@ pub struct Transformed<M> {
     medium: M,
     world_from_local: Affine3A,
     local_from_world: Affine3A,
+    /// `local_from_world` in `f64`, inverted there: for the origins of rays.
+    local_from_world_f64: DAffine3,
 }
 
 /// Why a [`Transformed`] medium could not be built.
@@ -86,13 +99,15 @@ impl<M: Medium> Transformed<M> {
             return Err(TransformedError::Singular);
         }
         let local_from_world = world_from_local.inverse();
-        if !local_from_world.is_finite() {
+        let local_from_world_f64 = world_from_local.as_daffine3().inverse();
+        if !local_from_world.is_finite() || !local_from_world_f64.as_affine3a().is_finite() {
             return Err(TransformedError::NonFinite);
         }
         Ok(Self {
             medium,
             world_from_local,
             local_from_world,
+            local_from_world_f64,
         })
     }
 
@@ -106,13 +121,44 @@ impl<M: Medium> Transformed<M> {
         self.world_from_local
     }
 
-    /// The unit local ray of a world ray and `k`, local distance per world distance.
+    /// The local line of a world line, `L o + t L d`: the origin mapped in `f64` (rounded
+    /// once to `f32`), the direction in `f32`.
+    #[inline]
+    fn local_line(&self, line: LookupLine) -> LookupLine {
+        let origin = self
+            .local_from_world_f64
+            .transform_point3(line.origin.as_dvec3())
+            .as_vec3();
+        LookupLine {
+            origin,
+            direction: self.local_from_world.transform_vector3(line.direction),
+        }
+    }
+
+    /// The unit local ray of a world ray (on its local line) and `k`, local distance per
+    /// world distance.
     #[inline]
     fn local_ray(&self, ray: &Ray) -> (Ray, f32) {
-        let origin = self.local_from_world.transform_point3(ray.origin());
-        let v = self.local_from_world.transform_vector3(ray.direction());
-        let k = v.length();
-        (Ray::from_unit(origin, v / k), k)
+        let LookupLine { origin, direction } = self.local_line(LookupLine::of(ray));
+        let k = direction.length();
+        (Ray::from_unit(origin, direction / k), k)
+    }
+
+    /// Four world points mapped on lanes, `Affine3A::transform_point3`'s operations in its
+    /// order, `((a x + b y) + c z) + t` per component (so each lane is bit for bit the
+    /// scalar map).
+    #[inline]
+    fn local_points(&self, points: &Points4) -> Points4 {
+        let m = &self.local_from_world.matrix3;
+        let t = self.local_from_world.translation;
+        let row = |a: f32, b: f32, c: f32, d: f32| {
+            points.x * a + points.y * b + points.z * c + Vec4::splat(d)
+        };
+        Points4 {
+            x: row(m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x),
+            y: row(m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y),
+            z: row(m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z),
+        }
     }
 }
 
@@ -154,34 +200,72 @@ impl<M: Medium> Medium for Transformed<M> {
 
     const VECTORISED_LOOKUP: bool = M::VECTORISED_LOOKUP;
 
+    /// The local frame.
+    const LOOKS_UP_IN_WORLD: bool = false;
+
     #[inline]
     fn coefficients(&self, p: Vec3) -> Coefficients {
         self.medium
             .coefficients(self.local_from_world.transform_point3(p))
     }
 
-    /// The four points mapped on lanes, then the inner medium's four-lane lookup. The map
-    /// is `Affine3A::transform_point3`'s operations in its order, `((a x + b y) + c z) + t`
-    /// per component, so each lane is bit for bit the scalar lookup.
+    /// The four points mapped on lanes (each bit for bit the scalar map), then the inner
+    /// medium's four-lane lookup.
     #[inline]
     fn coefficients_x4(&self, points: &Points4, lanes: usize) -> Coefficients4 {
-        let m = &self.local_from_world.matrix3;
-        let t = self.local_from_world.translation;
-        let row = |a: f32, b: f32, c: f32, d: f32| {
-            points.x * a + points.y * b + points.z * c + Vec4::splat(d)
-        };
-        let local = Points4 {
-            x: row(m.x_axis.x, m.y_axis.x, m.z_axis.x, t.x),
-            y: row(m.x_axis.y, m.y_axis.y, m.z_axis.y, t.y),
-            z: row(m.x_axis.z, m.y_axis.z, m.z_axis.z, t.z),
-        };
-        self.medium.coefficients_x4(&local, lanes)
+        self.medium
+            .coefficients_x4(&self.local_points(points), lanes)
     }
 
     #[inline]
     fn emission(&self, p: Vec3) -> f32 {
         self.medium
             .emission(self.local_from_world.transform_point3(p))
+    }
+
+    /// The inner medium's lookup line of the local line `L o + t L d` (see the type's docs).
+    #[inline]
+    fn lookup_line(&self, line: LookupLine) -> LookupLine {
+        self.medium.lookup_line(self.local_line(line))
+    }
+
+    /// The inner medium's lookup: `q` is already in its frame.
+    #[inline(always)]
+    fn lookup(&self, q: Vec3) -> Coefficients {
+        self.medium.lookup(q)
+    }
+
+    #[inline(always)]
+    fn lookup_x4(&self, q: &Points4, lanes: usize) -> Coefficients4 {
+        self.medium.lookup_x4(q, lanes)
+    }
+
+    /// The inner medium's (a placed grid keeps its majorant grid's point bounds, so delta
+    /// tracking thins by them as on the grid itself).
+    #[inline(always)]
+    fn has_point_majorants(&self) -> bool {
+        self.medium.has_point_majorants()
+    }
+
+    #[inline]
+    fn point_majorant(&self, p: Vec3) -> f32 {
+        self.medium
+            .point_majorant(self.local_from_world.transform_point3(p))
+    }
+
+    #[inline]
+    fn point_majorants_x4(&self, points: &Points4) -> Vec4 {
+        self.medium.point_majorants_x4(&self.local_points(points))
+    }
+
+    #[inline(always)]
+    fn lookup_point_majorant(&self, q: Vec3) -> f32 {
+        self.medium.lookup_point_majorant(q)
+    }
+
+    #[inline(always)]
+    fn lookup_point_majorants_x4(&self, q: &Points4) -> Vec4 {
+        self.medium.lookup_point_majorants_x4(q)
     }
 
     #[inline]

@@ -21,7 +21,7 @@
 //! form of constant pieces (`tau_const`, one per channel) and the lookups differ.
 
 use crate::Ray;
-use crate::medium::{Coarseness, MajorantSegment, Medium};
+use crate::medium::{Coarseness, LookupLine, MajorantSegment, Medium};
 use std::fmt::Debug;
 
 /// A piece the table can hold: its scalar view at the common rate, and the closed-form
@@ -360,11 +360,16 @@ impl Pieces {
             .sum()
     }
 
-    /// One lookup of `mu_t` at distance `t` on `segment`'s piece.
+    /// One lookup of `mu_t` at distance `t` on `segment`'s piece, on `line`: the medium's
+    /// lookup line ([`Medium::lookup_line`]) of the pieces' own, possibly re-based, ray.
     #[inline]
-    fn mu_t<M: Medium + ?Sized>(medium: &M, ray: &Ray, t: f32, segment: &MajorantSegment) -> f64 {
-        // (`ray` is the pieces' own, possibly re-based, ray.)
-        let mu_t = medium.coefficients(ray.at(t)).mu_t();
+    fn mu_t<M: Medium + ?Sized>(
+        medium: &M,
+        line: &LookupLine,
+        t: f32,
+        segment: &MajorantSegment,
+    ) -> f64 {
+        let mu_t = medium.lookup(line.at(t)).mu_t();
         crate::checks::check_majorant(mu_t, segment);
         mu_t as f64
     }
@@ -391,10 +396,10 @@ impl Pieces {
         offset: f64,
         cap: f64,
     ) -> f64 {
-        let ray = &self.ray;
         if self.len == 0 || steps == 0 {
             return 0.0;
         }
+        let line = medium.lookup_line(LookupLine::of(&self.ray));
         let h = self.varying_length / steps as f64;
         // `sum >= cap / h` implies `sum h >= cap` to within an ulp or two, far inside the
         // margin of `SATURATED` over exp's underflow (745.2).
@@ -412,7 +417,7 @@ impl Pieces {
                     break;
                 }
                 let t = e.segment.t_min as f64 + (s - e.s_start);
-                sum += Self::mu_t(medium, ray, clamp_into(t, &e.segment), &e.segment);
+                sum += Self::mu_t(medium, &line, clamp_into(t, &e.segment), &e.segment);
                 if sum >= limit {
                     return f64::INFINITY;
                 }
@@ -434,7 +439,8 @@ impl Pieces {
     /// lookup.
     pub(crate) fn null_factor_at<M: Medium + ?Sized>(&self, medium: &M, d: f64) -> f64 {
         let (segment, t, majorant) = self.at_depth(d);
-        1.0 - Self::mu_t(medium, &self.ray, t, segment) / majorant
+        let line = medium.lookup_line(LookupLine::of(&self.ray));
+        1.0 - Self::mu_t(medium, &line, t, segment) / majorant
     }
 }
 

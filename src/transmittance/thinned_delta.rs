@@ -3,8 +3,7 @@
 
 use crate::Ray;
 use crate::distance::FreeFlight;
-use crate::medium::Points4;
-use crate::medium::{Coarseness, Coefficients, MajorantSegment, Medium};
+use crate::medium::{Coarseness, Coefficients, LookupLine, MajorantSegment, Medium};
 use crate::random::exponential_and_uniform;
 use glam::{Vec3, Vec4};
 use rand::Rng;
@@ -132,10 +131,11 @@ pub(crate) fn thinned_walk<M: Medium + ?Sized, R: Rng + ?Sized>(
         rate,
         mu_c,
     };
+    let line = medium.lookup_line(LookupLine::of(ray));
     let end = if M::VECTORISED_LOOKUP {
-        piece.walk_in_batches(medium, ray, rng)
+        piece.walk_in_batches(medium, ray, &line, rng)
     } else {
-        piece.walk_singly(medium, ray, rng)
+        piece.walk_singly(medium, ray, &line, rng)
     };
     Some(match end {
         ThinnedEnd::Escaped if stops => ThinnedEnd::Stopped { t: t_end },
@@ -161,6 +161,7 @@ impl ThinnedPiece {
         self,
         medium: &M,
         ray: &Ray,
+        line: &LookupLine,
         rng: &mut R,
     ) -> ThinnedEnd {
         let ThinnedPiece {
@@ -178,18 +179,18 @@ impl ThinnedPiece {
             if t >= t_end {
                 return ThinnedEnd::Escaped;
             }
-            let point = ray.at(t);
+            let q = line.at(t);
             let threshold = u * rate;
-            let bound = medium.point_majorant(point);
+            let bound = medium.lookup_point_majorant(q);
             if threshold >= bound - mu_c {
                 continue; // null whatever mu_t(x) <= bound is
             }
-            let coefficients = medium.coefficients(point);
+            let coefficients = medium.lookup(q);
             crate::checks::check_point_majorant(coefficients.mu_t(), bound);
             if threshold < coefficients.mu_t() - mu_c {
                 return ThinnedEnd::Collided {
                     t,
-                    point,
+                    point: ray.at(t),
                     coefficients,
                 };
             }
@@ -198,7 +199,7 @@ impl ThinnedPiece {
 
     /// [`thinned_walk`]'s walk four tentative collisions at a time, for media with
     /// [`Medium::VECTORISED_LOOKUP`]: the four draws, points and cell bounds on lanes, and the
-    /// lookup of the four (one [`Medium::coefficients_x4`]) only where a lane's `u mu_bar` falls
+    /// lookup of the four (one [`Medium::lookup_x4`], on the lookup line) only where a lane's `u mu_bar` falls
     /// below its bound; the first real lane ends the walk. The same decisions as the scalar loop
     /// (and as delta tracking under `mu_bar`), lane by lane in order.
     #[inline(always)]
@@ -206,6 +207,7 @@ impl ThinnedPiece {
         self,
         medium: &M,
         ray: &Ray,
+        line: &LookupLine,
         rng: &mut R,
     ) -> ThinnedEnd {
         let ThinnedPiece {
@@ -228,13 +230,13 @@ impl ThinnedPiece {
             let tv = Vec4::from_array(ts);
             // The distances do not decrease: the lanes inside the piece are a prefix.
             let lanes = tv.cmplt(Vec4::splat(t_end)).bitmask().trailing_ones() as usize;
-            let points = Points4::along(ray.origin(), ray.direction(), tv);
+            let points = line.points4(tv);
             let threshold = Vec4::from_array(us) * rate;
-            let bounds = medium.point_majorants_x4(&points);
+            let bounds = medium.lookup_point_majorants_x4(&points);
             let residual_bounds = bounds - Vec4::splat(mu_c);
             let used = (1u32 << lanes) - 1;
             if threshold.cmplt(residual_bounds).bitmask() & used != 0 {
-                let c = medium.coefficients_x4(&points, lanes);
+                let c = medium.lookup_x4(&points, lanes);
                 for k in 0..lanes {
                     crate::checks::check_point_majorant(c.lane(k).mu_t(), bounds.to_array()[k]);
                 }
@@ -243,7 +245,7 @@ impl ThinnedPiece {
                     let k = real.trailing_zeros() as usize;
                     return ThinnedEnd::Collided {
                         t: ts[k],
-                        point: points.point(k),
+                        point: ray.at(ts[k]),
                         coefficients: c.lane(k),
                     };
                 }
