@@ -525,6 +525,32 @@ where
     }
 }
 
+/// The lookup point at `t`: the world point `point` itself where the medium looks up in
+/// the world ([`Medium::LOOKS_UP_IN_WORLD`], decided at compile time: the same point, not
+/// computed again), else `line.at(t)`.
+#[inline(always)]
+pub(crate) fn on_line<M: Medium + ?Sized>(line: &LookupLine, point: Vec3, t: f32) -> Vec3 {
+    if M::LOOKS_UP_IN_WORLD {
+        point
+    } else {
+        line.at(t)
+    }
+}
+
+/// [`on_line`] at four distances: `points` themselves, or the line's.
+#[inline(always)]
+pub(crate) fn on_line_x4<M: Medium + ?Sized>(
+    line: &LookupLine,
+    points: &Points4,
+    t: Vec4,
+) -> Points4 {
+    if M::LOOKS_UP_IN_WORLD {
+        *points
+    } else {
+        line.points4(t)
+    }
+}
+
 /// Below this expected number of tentative collisions on a piece (`rate` times its length),
 /// the walk takes them one at a time even on media with [`Medium::VECTORISED_LOOKUP`].
 const SPARSE_PIECE: f32 = 2.0;
@@ -573,7 +599,7 @@ impl Piece<'_> {
             let u = next_u;
             (free_path, next_u) = exponential_and_uniform(rng);
             let point = ray.at(t);
-            let coefficients = medium.lookup(line.at(t));
+            let coefficients = medium.lookup(on_line::<M>(line, point, t));
             crate::checks::check_majorant(coefficients.mu_t(), segment);
             let collision = TentativeCollision {
                 t,
@@ -647,11 +673,11 @@ impl Piece<'_> {
             let points_b = Points4::along(ray.origin(), ray.direction(), ts_b);
             let lanes_a = lanes.min(LANES);
             let lanes_b = lanes - lanes_a;
-            // Looked up on the lookup line (the ray's own for media that look up in the
-            // world: the same points, computed once).
-            let looked_up_a = medium.lookup_x4(&line.points4(ts_a), lanes_a);
+            // Looked up on the lookup line (the world points themselves for media that look
+            // up in the world).
+            let looked_up_a = medium.lookup_x4(&on_line_x4::<M>(line, &points_a, ts_a), lanes_a);
             let looked_up_b = if lanes_b > 0 {
-                medium.lookup_x4(&line.points4(ts_b), lanes_b)
+                medium.lookup_x4(&on_line_x4::<M>(line, &points_b, ts_b), lanes_b)
             } else {
                 Coefficients4::default()
             };
