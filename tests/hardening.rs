@@ -4,7 +4,8 @@
 
 use glam::{Affine3A, Mat3, Vec3};
 use volumetrics::colour::{
-    Channels, ChromaticRatioTracking, ChromaticScale, ChromaticTransmittance, Rgb, Tinted,
+    Channels, ChromaticPowerSeriesCmf, ChromaticRatioTracking, ChromaticScale,
+    ChromaticTransmittance, Rgb, Tinted,
 };
 use volumetrics::distance::{AnalyticFlight, DistanceSampler};
 use volumetrics::medium::{
@@ -12,7 +13,10 @@ use volumetrics::medium::{
     Transformed,
 };
 use volumetrics::stats::{MeanVariance, Significance, binomial_test};
-use volumetrics::transmittance::{Analytic, DeltaTracking, RatioTracking, TransmittanceEstimator};
+use volumetrics::transmittance::{
+    Analytic, DeltaTracking, PowerSeriesCmf, RatioTracking, TransmittanceEstimator,
+    UnbiasedRayMarching,
+};
 use volumetrics::{Aabb, Ray};
 
 fn four_sigma() -> Significance {
@@ -1238,8 +1242,11 @@ fn placed_contrast_grid(translation: Vec3) -> Transformed<Grid> {
 /// exact local line carry, and ratio tracking at balanced pieces returned -0.32. The walk
 /// now computes every lookup point on the local line `L o + t L d`, with `L o` mapped in
 /// `f64` ([`Medium::lookup_line`]). The same line relative to the medium, placed at the
-/// origin and far out, gives estimates in `[0, 1]` whose means agree with an independent
-/// midpoint quadrature of `tau` along the exact local line, to 4 sigma.
+/// origin and far out, gives estimates in their documented ranges whose means agree with an
+/// independent midpoint quadrature of `tau` along the exact local line, to 4 sigma: grey
+/// ratio tracking (finest and balanced pieces) and delta tracking on the walk, the
+/// power-series CMF and unbiased ray marching on the pieces read once, RGB ratio tracking
+/// and the RGB power-series CMF on a tinted grid.
 #[test]
 fn a_medium_placed_far_out_is_looked_up_on_its_local_line() {
     let far_translation = Vec3::new(97_034.555, 97_034.555, 97_034.555);
@@ -1292,22 +1299,45 @@ fn a_medium_placed_far_out_is_looked_up_on_its_local_line() {
             exact > 0.02 && exact < 0.98,
             "T = {exact}: a test with contrast"
         );
-        for (name, ratio) in [
+        // The walk (ratio tracking at both coarsenesses) and the pieces read once (the
+        // power-series CMF's null factors, unbiased ray marching's comb).
+        type Estimate<'a> = &'a dyn Fn(&Transformed<Grid>, &Ray, &mut rand_pcg::Pcg64Mcg) -> f32;
+        let balanced = RatioTracking::default().with_coarseness(Coarseness::BALANCED);
+        let estimators: [(&str, Estimate, bool); 4] = [
             (
                 "ratio, balanced",
-                RatioTracking::default().with_coarseness(Coarseness::BALANCED),
+                &|m, r, rng| balanced.transmittance(m, r, f32::INFINITY, rng),
+                true,
             ),
-            ("ratio", RatioTracking::default()),
-        ] {
+            (
+                "ratio",
+                &|m, r, rng| RatioTracking::default().transmittance(m, r, f32::INFINITY, rng),
+                true,
+            ),
+            (
+                "power-series CMF",
+                &|m, r, rng| PowerSeriesCmf::default().transmittance(m, r, f32::INFINITY, rng),
+                false,
+            ),
+            (
+                "unbiased ray marching",
+                &|m, r, rng| UnbiasedRayMarching::default().transmittance(m, r, f32::INFINITY, rng),
+                true,
+            ),
+        ];
+        for (name, estimator, in_unit_range) in estimators {
             for (placement, medium, ray) in [("near", &near, &near_ray), ("far", &far, &far_ray)] {
                 let mut stats = MeanVariance::default();
                 for seed in 0..20_000u128 {
                     let mut rng = rand_pcg::Pcg64Mcg::new(seed);
-                    let t = ratio.transmittance(medium, ray, f32::INFINITY, &mut rng);
-                    assert!(
-                        (0.0..=1.0).contains(&t),
-                        "{name}, {placement}, {d}: estimate {t} outside [0, 1]"
-                    );
+                    let t = estimator(medium, ray, &mut rng);
+                    assert!(t.is_finite(), "{name}, {placement}, {d}: estimate {t}");
+                    if in_unit_range {
+                        assert!(
+                            (0.0..=1.0).contains(&t),
+                            "{name}, {placement}, {d}: estimate {t} outside [0, 1]"
+                        );
+                    }
                     stats.push(t as f64);
                 }
                 let sigma = stats.standard_error().max(1e-6);
@@ -1323,24 +1353,43 @@ fn a_medium_placed_far_out_is_looked_up_on_its_local_line() {
         let s = Rgb::new(0.5, 1.0, 2.0);
         for (placement, medium, ray) in [("near", &near, &near_ray), ("far", &far, &far_ray)] {
             let tinted = Tinted::new(medium, ChromaticScale::new(Rgb::ZERO, s).unwrap()).unwrap();
-            let mut stats = [MeanVariance::default(); 3];
-            for seed in 0..20_000u128 {
-                let mut rng = rand_pcg::Pcg64Mcg::new(seed);
-                let t = ChromaticRatioTracking.transmittance(&tinted, ray, f32::INFINITY, &mut rng);
-                for (c, stat) in stats.iter_mut().enumerate() {
-                    let t = t.channel(c);
-                    assert!((0.0..=1.0).contains(&t), "rgb, {placement}, {d}: {t}");
-                    stat.push(t as f64);
+            // Ratio tracking on the chromatic walk, the power series on the pieces read once.
+            type EstimateRgb<'a> = &'a dyn Fn(&mut rand_pcg::Pcg64Mcg) -> Rgb;
+            let estimators: [(&str, EstimateRgb); 2] = [
+                ("rgb ratio", &|rng| {
+                    ChromaticRatioTracking.transmittance(&tinted, ray, f32::INFINITY, rng)
+                }),
+                ("rgb power-series CMF", &|rng| {
+                    ChromaticPowerSeriesCmf::default().transmittance(
+                        &tinted,
+                        ray,
+                        f32::INFINITY,
+                        rng,
+                    )
+                }),
+            ];
+            for (name, estimate) in estimators {
+                let mut stats = [MeanVariance::default(); 3];
+                for seed in 0..20_000u128 {
+                    let t = estimate(&mut rand_pcg::Pcg64Mcg::new(seed));
+                    for (c, stat) in stats.iter_mut().enumerate() {
+                        let t = t.channel(c);
+                        assert!(t.is_finite(), "{name}, {placement}, {d}: {t}");
+                        if name == "rgb ratio" {
+                            assert!((0.0..=1.0).contains(&t), "{name}, {placement}, {d}: {t}");
+                        }
+                        stat.push(t as f64);
+                    }
                 }
-            }
-            for (c, stat) in stats.iter().enumerate() {
-                let exact = (-(s.channel(c) as f64) * tau).exp();
-                let sigma = stat.standard_error().max(1e-6);
-                assert!(
-                    (stat.mean() - exact).abs() < 4.0 * sigma,
-                    "rgb {c}, {placement}, {d}: mean {} vs T = {exact} (sigma {sigma})",
-                    stat.mean()
-                );
+                for (c, stat) in stats.iter().enumerate() {
+                    let exact = (-(s.channel(c) as f64) * tau).exp();
+                    let sigma = stat.standard_error().max(1e-6);
+                    assert!(
+                        (stat.mean() - exact).abs() < 4.0 * sigma,
+                        "{name} {c}, {placement}, {d}: mean {} vs T = {exact} (sigma {sigma})",
+                        stat.mean()
+                    );
+                }
             }
         }
         for (placement, medium, ray) in [("near", &near, &near_ray), ("far", &far, &far_ray)] {

@@ -3,7 +3,7 @@
 
 use super::{Channels, ChromaticMedium, ChromaticSegment, ChromaticTransmittance};
 use crate::Ray;
-use crate::medium::{Coarseness, MajorantSegment};
+use crate::medium::{Coarseness, LookupLine, MajorantSegment};
 use crate::random::uniform;
 use crate::transmittance::pieces::{Piece, Pieces};
 use crate::transmittance::power_series_cmf::{SeriesTerm, cmf_sum};
@@ -259,7 +259,9 @@ fn null_factors<C: Channels, M: ChromaticMedium<C> + ?Sized>(
     u: f32,
 ) -> C {
     let (segment, t, majorant) = pieces.at_depth(u as f64 * pieces.varying_majorant_depth());
-    let mu_t = medium.coefficients(pieces.ray().at(t)).mu_t();
+    // On the medium's lookup line ([`ChromaticMedium::lookup_line`]) of the pieces' ray.
+    let line = medium.lookup_line(LookupLine::of(pieces.ray()));
+    let mu_t = medium.lookup(line.at(t)).mu_t();
     crate::checks::check_majorant(mu_t.max_channel(), &segment.scalar());
     C::splat_channels(1.0) - mu_t / C::splat_channels(majorant as f32)
 }
