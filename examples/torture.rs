@@ -9,14 +9,17 @@
 //! docs/stability-suite.md; with `--profile`, also prints lookups and time per estimator.
 //!
 //! The full run takes hours on two cores, so it runs in shards: `--from A` runs the cases
-//! `A..N`, `--shard FILE` saves the outcome (with the code it ran: its sources' git trees), and `--merge FILE...`
-//! tiles shards into the table of one run over `0..N` (the same numbers: each case is seeded
-//! from its number), refusing shards of different code or with gaps.
+//! `A..N`, `--shard FILE` saves the outcome (with the code it ran: a hash of the sources it
+//! depends on), rewritten after every `--chunk C` cases (default 16384, a few minutes), so a
+//! run cut off loses at most its last chunk, and `--merge FILE...` tiles shards into the
+//! table of one run over `0..N` (the same numbers: each case is seeded from its number),
+//! refusing shards of different code or with gaps; with `--shard OUT` it also saves the
+//! merged shard.
 //!
 //! ```text
 //! cargo run --release --example torture -- [N] [--from A] [--threads T] [--seconds S] \
-//!     [--shard FILE] [--write] [--profile]
-//! cargo run --release --example torture -- --merge FILE... [--write]
+//!     [--chunk C] [--shard FILE] [--write] [--profile]
+//! cargo run --release --example torture -- --merge FILE... [--shard OUT] [--write]
 //! ```
 
 #[path = "../tests/torture.rs"]
@@ -33,37 +36,68 @@ fn option<T: std::str::FromStr>(args: &[String], flag: &str) -> Option<T> {
     args.get(i + 1)?.parse().ok()
 }
 
-/// The sources a run depends on (everything but the docs).
-const SOURCES: [&str; 5] = ["src", "tests", "examples", "Cargo.toml", "Cargo.lock"];
+/// The sources a run depends on: the crate but its colour module (the suite draws no
+/// chromatic medium, and no grey path reaches `src/colour`), the suite, this example, the
+/// manifest and the lock file. A commit that changes only other tests or examples, the
+/// docs or the colour module runs the same code, so the shards of the long run stay valid.
+const SOURCES: [&str; 6] = [
+    "src",
+    "tests/torture.rs",
+    "tests/torture_support",
+    "examples/torture.rs",
+    "Cargo.toml",
+    "Cargo.lock",
+];
+/// The part of [`SOURCES`] the suite does not reach.
+const NOT_REACHED: &str = "src/colour";
 
-/// The code this binary runs: the git tree hashes of [`SOURCES`] at `HEAD` (so a commit that
-/// changes only the docs runs the same code), `+dirty` where the sources differ from them.
+/// Runs `git args` in the crate's directory with `input` on its stdin; its trimmed stdout.
+fn git(args: &[&str], input: &str) -> Option<String> {
+    use std::io::Write as _;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new("git")
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .ok()?;
+    child.stdin.take()?.write_all(input.as_bytes()).ok()?;
+    let out = child.wait_with_output().ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// The code this binary runs: the git object hash of the listing (mode, blob, path) of
+/// [`SOURCES`] at `HEAD` but [`NOT_REACHED`], its first 12 digits, `+dirty` where the
+/// working tree differs from it there.
 fn code() -> String {
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    let trees: Vec<String> = SOURCES.iter().map(|s| format!("HEAD:{s}")).collect();
-    let mut args = vec!["rev-parse"];
-    args.extend(trees.iter().map(String::as_str));
-    let hashes = git(&args).map_or_else(
-        || "unknown".to_string(),
-        |out| {
-            out.lines()
-                .map(|h| &h[..h.len().min(10)])
-                .collect::<Vec<_>>()
-                .join(".")
-        },
-    );
+    let mut list = vec!["ls-tree", "-r", "HEAD", "--"];
+    list.extend(SOURCES);
+    let listing = git(&list, "").map(|out| {
+        out.lines()
+            .filter(|l| {
+                !l.split_once('\t')
+                    .is_some_and(|(_, path)| path.starts_with(&format!("{NOT_REACHED}/")))
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    });
+    let hash = listing
+        .filter(|l| !l.is_empty())
+        .and_then(|l| git(&["hash-object", "--stdin"], &l))
+        .map_or_else(
+            || "unknown".to_string(),
+            |h| h[..h.len().min(12)].to_string(),
+        );
+    let exclude = format!(":(exclude){NOT_REACHED}");
     let mut status = vec!["status", "--porcelain", "--"];
     status.extend(SOURCES);
-    let dirty = git(&status).is_none_or(|s| !s.is_empty());
-    format!("{hashes}{}", if dirty { "+dirty" } else { "" })
+    status.push(&exclude);
+    let dirty = git(&status, "").is_none_or(|s| !s.is_empty());
+    format!("{hash}{}", if dirty { "+dirty" } else { "" })
 }
 
 /// The report of a run or of merged shards: the header, the table, the slowest cases.
@@ -118,6 +152,17 @@ fn write_table(out: &str) {
     std::fs::write(path, updated).expect("write docs/stability-suite.md");
 }
 
+/// Cases between two checkpoints of `--shard FILE` (about five minutes on two cores).
+const CHUNK: usize = 16_384;
+
+/// Writes `shard` to `file` whole or not at all (a temporary file renamed over it), so an
+/// interrupted run leaves its last checkpoint readable.
+fn save(file: &str, shard: &Shard) {
+    let temporary = format!("{file}.partial");
+    std::fs::write(&temporary, shard.to_text()).expect("write the shard file");
+    std::fs::rename(&temporary, file).expect("rename the shard file");
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let write = args.iter().any(|a| a == "--write");
@@ -142,6 +187,9 @@ fn main() {
         };
         let out = report(&merged, merged.cases.end, None, files.len());
         print!("{out}");
+        if let Some(file) = option::<String>(&args, "--shard") {
+            save(&file, &merged);
+        }
         if write {
             write_table(&out);
         }
@@ -156,24 +204,57 @@ fn main() {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let limit = option::<f64>(&args, "--seconds").map(Duration::from_secs_f64);
     let profile = args.iter().any(|a| a == "--profile");
+    let chunk = option(&args, "--chunk").unwrap_or(CHUNK).max(1);
     let shard_file: Option<String> = option(&args, "--shard");
     std::panic::set_hook(Box::new(|_| {}));
     let start = Instant::now();
-    let progress = |done: usize| {
-        let s = start.elapsed().as_secs_f64();
-        eprintln!("{done} cases in {s:.0} s ({:.1} cases/s)", done as f64 / s);
-    };
     // Read before the run: edits made while it runs do not belong to it.
     let code = code();
-    let run = run_cases(from..n, threads, limit, profile, &progress);
-    let shard = Shard::of(&run, threads, code);
-    if let Some(file) = shard_file {
-        std::fs::write(&file, shard.to_text()).expect("write the shard file");
+    let mut shard: Option<Shard> = None;
+    let mut profiled = suite::Profile::new();
+    let mut first = from;
+    while first < n {
+        let left = limit.map(|l| l.saturating_sub(start.elapsed()));
+        if left == Some(Duration::ZERO) {
+            break;
+        }
+        let end = (first + chunk).min(n);
+        let base = first - from;
+        let progress = |done: usize| {
+            let s = start.elapsed().as_secs_f64();
+            let done = base + done;
+            eprintln!("{done} cases in {s:.0} s ({:.1} cases/s)", done as f64 / s);
+        };
+        let run = run_cases(first..end, threads, left, profile, &progress);
+        for (key, (lookups, ns)) in run.profile.iter() {
+            let e = profiled.entry(*key).or_default();
+            e.0 += lookups;
+            e.1 += ns;
+        }
+        let part = Shard::of(&run, threads, code.clone());
+        first = part.cases.end;
+        match &mut shard {
+            None => shard = Some(part),
+            Some(s) => s.append(part).expect("chunks follow one another"),
+        }
+        if let (Some(file), Some(s)) = (&shard_file, &shard) {
+            save(file, s);
+        }
+        if first < end {
+            break;
+        }
     }
+    let shard = shard.unwrap_or_else(|| {
+        Shard::of(
+            &run_cases(from..from, threads, None, false, &|_| {}),
+            threads,
+            code,
+        )
+    });
     let out = report(&shard, n, limit, 1);
     print!("{out}");
     if profile {
-        let mut rows: Vec<_> = run.profile.into_iter().collect();
+        let mut rows: Vec<_> = profiled.into_iter().collect();
         rows.sort_by_key(|(_, (_, ns))| std::cmp::Reverse(*ns));
         let total: u64 = rows.iter().map(|(_, (_, ns))| ns).sum();
         println!("\n| medium | estimator | lookups | time (s) | share |\n|---|---|---:|---:|---:|");

@@ -628,7 +628,8 @@ fn the_tally_does_not_depend_on_the_number_of_threads() {
 
 /// The long run in shards: cases `0..32` and `32..72` (on different thread counts), each
 /// written as text and read back, merge into exactly the tally of one run over `0..72`,
-/// and a merge refuses shards that leave a gap or ran other code.
+/// as does `0..32` extended by `32..72` (the checkpoints of one long run), and a merge
+/// refuses shards that leave a gap or ran other code.
 #[test]
 fn shards_merge_into_the_tally_of_one_run() {
     use shard::Shard;
@@ -653,6 +654,11 @@ fn shards_merge_into_the_tally_of_one_run() {
         Shard::merge(vec![second.clone()]).is_err(),
         "a gap before case 32"
     );
+    // The long run's checkpoints: a shard extended chunk by chunk is the merged shard.
+    let mut grown = first.clone();
+    grown.append(second.clone()).unwrap();
+    assert_eq!(grown.tally, whole.tally);
+    assert!(grown.append(second.clone()).is_err(), "cases 32..72 again");
     let other = Shard {
         code: "d".into(),
         ..second

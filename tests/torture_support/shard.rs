@@ -2,8 +2,8 @@
 //! cores) split into shards of consecutive cases that run at different times and merge
 //! into the table one run would have written. Each case is seeded from its number alone
 //! (`runner::case_rng`), so the merged tally is exactly the single run's; a merge refuses
-//! shards of another seed, of other code (the `code` line: the sources' git trees and
-//! whether they were clean) or that do not tile `0..N`.
+//! shards of another seed, of other code (the `code` line: a hash of the sources the run
+//! depends on and whether they were clean) or that do not tile `0..N`.
 
 use super::runner::{Row, Run, Tally, keep_slowest};
 use super::{KINDS, SEED};
@@ -37,8 +37,8 @@ pub struct Shard {
     pub seconds: f64,
     /// Threads the shard ran on.
     pub threads: usize,
-    /// The code it ran: the git trees of its sources at `HEAD` (`examples/torture.rs`), with
-    /// `+dirty` where they had changes.
+    /// The code it ran: a hash of the sources it depends on at `HEAD`
+    /// (`examples/torture.rs`), with `+dirty` where they had changes.
     pub code: String,
 }
 
@@ -151,26 +151,33 @@ impl Shard {
             ));
         }
         for s in shards.into_iter().skip(1) {
-            if s.code != merged.code {
-                return Err(format!(
-                    "shards of different code: {} and {}",
-                    merged.code, s.code
-                ));
-            }
-            if s.cases.start != merged.cases.end {
-                return Err(format!(
-                    "cases {}..{} do not follow {}..{}",
-                    s.cases.start, s.cases.end, merged.cases.start, merged.cases.end
-                ));
-            }
-            merged.cases.end = s.cases.end;
-            merged.tally.merge(s.tally);
-            merged.slowest.extend(s.slowest);
-            keep_slowest(&mut merged.slowest);
-            merged.seconds += s.seconds;
-            merged.threads = merged.threads.max(s.threads);
+            merged.append(s)?;
         }
         Ok(merged)
+    }
+
+    /// Extends this shard by `next`, the cases that follow it on the same code (the long
+    /// run's checkpoints: each chunk of cases appended as it finishes).
+    pub fn append(&mut self, next: Shard) -> Result<(), String> {
+        if next.code != self.code {
+            return Err(format!(
+                "shards of different code: {} and {}",
+                self.code, next.code
+            ));
+        }
+        if next.cases.start != self.cases.end {
+            return Err(format!(
+                "cases {}..{} do not follow {}..{}",
+                next.cases.start, next.cases.end, self.cases.start, self.cases.end
+            ));
+        }
+        self.cases.end = next.cases.end;
+        self.tally.merge(next.tally);
+        self.slowest.extend(next.slowest);
+        keep_slowest(&mut self.slowest);
+        self.seconds += next.seconds;
+        self.threads = self.threads.max(next.threads);
+        Ok(())
     }
 }
 
