@@ -210,14 +210,20 @@ fn main() {
     let start = Instant::now();
     // Read before the run: edits made while it runs do not belong to it.
     let code = code();
-    let mut shard: Option<Shard> = None;
+    // The run's shard, starting empty at `from` (a run of no cases) and growing by a chunk at
+    // a time.
+    let mut shard = Shard::of(
+        &run_cases(from..from, threads, None, false, &|_| {}),
+        threads,
+        code.clone(),
+    );
     let mut profiled = suite::Profile::new();
-    let mut first = from;
-    while first < n {
+    while shard.cases.end < n {
         let left = limit.map(|l| l.saturating_sub(start.elapsed()));
         if left == Some(Duration::ZERO) {
             break;
         }
+        let first = shard.cases.end;
         let end = (first + chunk).min(n);
         let base = first - from;
         let progress = |done: usize| {
@@ -226,31 +232,17 @@ fn main() {
             eprintln!("{done} cases in {s:.0} s ({:.1} cases/s)", done as f64 / s);
         };
         let run = run_cases(first..end, threads, left, profile, &progress);
-        for (key, (lookups, ns)) in run.profile.iter() {
-            let e = profiled.entry(*key).or_default();
-            e.0 += lookups;
-            e.1 += ns;
+        shard
+            .append(Shard::of(&run, threads, code.clone()))
+            .expect("chunks follow one another");
+        suite::add_profile(&mut profiled, run.profile);
+        if let Some(file) = &shard_file {
+            save(file, &shard);
         }
-        let part = Shard::of(&run, threads, code.clone());
-        first = part.cases.end;
-        match &mut shard {
-            None => shard = Some(part),
-            Some(s) => s.append(part).expect("chunks follow one another"),
-        }
-        if let (Some(file), Some(s)) = (&shard_file, &shard) {
-            save(file, s);
-        }
-        if first < end {
+        if shard.cases.end < end {
             break;
         }
     }
-    let shard = shard.unwrap_or_else(|| {
-        Shard::of(
-            &run_cases(from..from, threads, None, false, &|_| {}),
-            threads,
-            code,
-        )
-    });
     let out = report(&shard, n, limit, 1);
     print!("{out}");
     if profile {

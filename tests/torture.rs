@@ -57,6 +57,15 @@ thread_local! {
 /// Lookups and nanoseconds per (medium kind, estimator or sampler).
 pub type Profile = std::collections::BTreeMap<(&'static str, &'static str), (u64, u64)>;
 
+/// Adds the lookups and nanoseconds of `from` to `into`, key by key.
+pub fn add_profile(into: &mut Profile, from: Profile) {
+    for (key, (lookups, ns)) in from {
+        let e = into.entry(key).or_default();
+        e.0 += lookups;
+        e.1 += ns;
+    }
+}
+
 /// Start recording a [`Profile`] on this thread (the example's `--profile`).
 pub fn start_profile() {
     PROFILE.with(|p| *p.borrow_mut() = Some(Profile::new()));

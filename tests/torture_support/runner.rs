@@ -1,7 +1,7 @@
 //! The torture suite's runner: cases over threads, each seeded from its index, and the
 //! tally of their outcomes, which is the same whatever the number of threads.
 
-use super::{CaseInfo, KINDS, Profile, SEED, run_case, start_profile, take_profile};
+use super::{CaseInfo, KINDS, Profile, SEED, add_profile, run_case, start_profile, take_profile};
 use rand_pcg::Pcg64Mcg;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -250,11 +250,7 @@ pub fn run_cases(
         run.tally.merge(tally);
         run.slowest.extend(slowest);
         keep_slowest(&mut run.slowest);
-        for (key, (lookups, ns)) in profile {
-            let e = run.profile.entry(key).or_default();
-            e.0 += lookups;
-            e.1 += ns;
-        }
+        add_profile(&mut run.profile, profile);
     }
     run
 }
