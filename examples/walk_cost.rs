@@ -13,8 +13,9 @@
 //! one machine state), or a chromatic walk (issue 10) on the same cloud as the density of an
 //! RGB medium whose largest channel is the grey one: `rgb-ratio` (every channel's ratio
 //! tracking), `rgb-spectral` (spectral tracking, history-aware average), `rgb-spectral-max`,
-//! `rgb-hero` (hero + spectral MIS); `interleaved-rgb` alternates grey ratio, grey delta,
-//! RGB ratio, RGB spectral tracking (both probabilities) and hero MIS; the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
+//! `rgb-hero` (hero + spectral MIS), `rgb-floor` (the chromatic walk's own cost: grey delta's
+//! decision on the largest channel, no weights); `interleaved-rgb` alternates grey ratio,
+//! grey delta, RGB ratio, RGB spectral tracking (both probabilities), hero MIS and the floor; the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
 //! extinction multiplied by `SCALE` (default 1: peak `mu_t = 15`) under a `CELLS^3` majorant
 //! grid (default 1: one global majorant), on 256 fixed rays. Collisions are counted with
 //! `Counting` in a separate pass. Without `--once` the workload runs 7 more times and the best
@@ -28,13 +29,15 @@
 use glam::{Vec3, Vec4};
 use std::hint::black_box;
 use volumetrics::colour::{
-    ChromaticDistanceSampler, ChromaticRatioTracking, ChromaticScale, ChromaticTransmittance,
-    HeroSpectralMis, Rgb, SpectralProbabilities, SpectralTracking, Tinted,
+    ChromaticBatch, ChromaticCollision, ChromaticDistanceSampler, ChromaticLanes,
+    ChromaticRatioTracking, ChromaticScale, ChromaticTransmittance, ChromaticVisitor,
+    HeroSpectralMis, Rgb, SpectralProbabilities, SpectralTracking, Tinted, walk_chromatic,
 };
 use volumetrics::counting::Counting;
 use volumetrics::medium::{Coarseness, DensityScale, Grid, LANES, Points4};
 use volumetrics::random::uniform;
 use volumetrics::scenes::{ALBEDO, SMOOTH_CLOUD_SIGMA_T, smooth_cloud};
+use volumetrics::track::Step;
 use volumetrics::transmittance::{DeltaTracking, RatioTracking, TransmittanceEstimator};
 use volumetrics::{Medium, Ray};
 
@@ -110,9 +113,48 @@ fn chromatic<M: Medium>(which: &str, n: usize, medium: &Tinted<M, Rgb>, rays: &[
         "rgb-hero" => chromatic_loop(n, rays, |r| {
             HeroSpectralMis.sample(medium, r, 4.0, &mut rng).weight()
         }),
+        "rgb-floor" => chromatic_loop(n, rays, |r| {
+            let mut floor = FloorVisitor { hit: false };
+            walk_chromatic(medium, r, 4.0, &mut rng, &mut floor);
+            Rgb::splat(if floor.hit { 0.0 } else { 1.0 })
+        }),
         other => panic!("unknown estimator {other}"),
     };
     sum.element_sum()
+}
+
+/// The chromatic walk's own cost (`rgb-floor`): grey delta tracking's decision on the largest
+/// channel (the grey one, blue) through [`walk_chromatic`], with no weights, so that its
+/// time per tentative collision against grey delta's is what the chromatic walk adds before
+/// any estimator's arithmetic.
+struct FloorVisitor {
+    hit: bool,
+}
+
+impl ChromaticVisitor<Rgb> for FloorVisitor {
+    #[inline(always)]
+    fn collide<R: rand::Rng + ?Sized>(
+        &mut self,
+        c: &ChromaticCollision<'_, Rgb>,
+        _rng: &mut R,
+    ) -> Step {
+        self.hit = c.u * c.rate < c.coefficients.mu_t().z;
+        if self.hit { Step::Stop } else { Step::Continue }
+    }
+
+    #[inline(always)]
+    fn collide_batch<R: rand::Rng + ?Sized, L: ChromaticLanes<Rgb>>(
+        &mut self,
+        b: &ChromaticBatch<'_, Rgb, L>,
+        _rng: &mut R,
+    ) -> Option<usize> {
+        let real = (Vec4::from_array(*b.u) * b.rate)
+            .cmplt(b.coefficients.mu_t_of_channel(2))
+            .bitmask();
+        let first = (real & ((1 << b.lanes) - 1)).trailing_zeros() as usize;
+        self.hit = first < b.lanes;
+        self.hit.then_some(first)
+    }
 }
 
 /// `n` chromatic estimates `estimate(ray)` cycling over `rays`.
@@ -154,6 +196,7 @@ fn interleaved_rgb(n: usize, grid: &Grid, rays: &[Ray]) {
         "rgb-spectral",
         "rgb-spectral-max",
         "rgb-hero",
+        "rgb-floor",
     ];
     let elements: Vec<f64> = names
         .iter()
@@ -192,11 +235,12 @@ fn interleaved_rgb(n: usize, grid: &Grid, rays: &[Ray]) {
     let delta = times[1][0];
     let ratio = times[0][0];
     println!(
-        "best / grey: rgb-ratio {:.3} (of ratio without roulette), rgb-spectral {:.3}, rgb-spectral-max {:.3}, rgb-hero {:.3} (of delta)",
+        "best / grey: rgb-ratio {:.3} (of ratio without roulette), rgb-spectral {:.3}, rgb-spectral-max {:.3}, rgb-hero {:.3}, rgb-floor {:.3} (of delta)",
         times[2][0] / ratio,
         times[3][0] / delta,
         times[4][0] / delta,
-        times[5][0] / delta
+        times[5][0] / delta,
+        times[6][0] / delta
     );
 }
 
