@@ -15,9 +15,10 @@
 //! tracking), `rgb-spectral` (spectral tracking, history-aware average), `rgb-spectral-max`,
 //! `rgb-hero` (hero + spectral MIS), `rgb-floor` (the chromatic walk's own cost: grey delta's
 //! decision on the largest channel, no weights); `interleaved-rgb` alternates grey ratio,
-//! grey delta, RGB ratio, RGB spectral tracking (both probabilities), hero MIS and the floor; the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its
-//! extinction multiplied by `SCALE` (default 1: peak `mu_t = 15`) under a `CELLS^3` majorant
-//! grid (default 1: one global majorant), on 256 fixed rays. Collisions are counted with
+//! grey delta, RGB ratio, RGB spectral tracking (both probabilities), hero MIS and the
+//! floor; the medium is `scenes::smooth_cloud(RESOLUTION)` (default 64) with its extinction
+//! multiplied by `SCALE` (default 1: peak `mu_t = 15`) under a `CELLS^3` majorant grid
+//! (default 1: one global majorant), on 256 fixed rays. Collisions are counted with
 //! `Counting` in a separate pass. Without `--once` the workload runs 7 more times and the best
 //! thread-CPU time is reported; with it, the workload runs once, so callgrind's instruction
 //! count divided by the printed collision count is instructions per tentative collision.
@@ -29,7 +30,7 @@
 use glam::{Vec3, Vec4};
 use std::hint::black_box;
 use volumetrics::colour::{
-    ChromaticBatch, ChromaticCollision, ChromaticDistanceSampler, ChromaticLanes,
+    Channels, ChromaticBatch, ChromaticCollision, ChromaticDistanceSampler, ChromaticLanes,
     ChromaticRatioTracking, ChromaticScale, ChromaticTransmittance, ChromaticVisitor,
     HeroSpectralMis, Rgb, SpectralProbabilities, SpectralTracking, Tinted, walk_chromatic,
 };
@@ -131,6 +132,9 @@ struct FloorVisitor {
     hit: bool,
 }
 
+/// The channel of [`tinted`]'s medium whose cross-section is the grey one (scale 1).
+const GREY_CHANNEL: usize = 2;
+
 impl ChromaticVisitor<Rgb> for FloorVisitor {
     #[inline(always)]
     fn collide<R: rand::Rng + ?Sized>(
@@ -138,7 +142,7 @@ impl ChromaticVisitor<Rgb> for FloorVisitor {
         c: &ChromaticCollision<'_, Rgb>,
         _rng: &mut R,
     ) -> Step {
-        self.hit = c.u * c.rate < c.coefficients.mu_t().z;
+        self.hit = c.u * c.rate < c.coefficients.mu_t().channel(GREY_CHANNEL);
         if self.hit { Step::Stop } else { Step::Continue }
     }
 
@@ -149,7 +153,7 @@ impl ChromaticVisitor<Rgb> for FloorVisitor {
         _rng: &mut R,
     ) -> Option<usize> {
         let real = (Vec4::from_array(*b.u) * b.rate)
-            .cmplt(b.coefficients.mu_t_of_channel(2))
+            .cmplt(b.coefficients.mu_t_of_channel(GREY_CHANNEL))
             .bitmask();
         let first = (real & ((1 << b.lanes) - 1)).trailing_zeros() as usize;
         self.hit = first < b.lanes;
